@@ -1,0 +1,1 @@
+"""Ball-ball collision models."""

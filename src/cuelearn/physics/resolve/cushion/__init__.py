@@ -1,0 +1,1 @@
+"""Ball-cushion collision models."""
