@@ -143,10 +143,14 @@ def _refresh_transition(i, t_now, vel, spin, motion, t_trans, trans_to, params):
 
 @njit(cache=True)
 def _continually_touching(pos, vel, i, j):
-    """pooltool 0.6.0's guard against balls moving together along their line of
-    centres (e.g. a Newton's cradle): when their radial speeds differ by under
-    1 cm/s, the chased ball takes 10% of the chaser's radial momentum, so the
-    pair separates instead of colliding again microseconds later."""
+    """Guard against balls moving together along their line of centres (a
+    Newton's cradle), after pooltool 0.6.0's ``resolve_continually_touching``:
+    when, after a collision, the radial speeds differ by under 1 cm/s and the
+    velocities are aligned, the pair would collide again microseconds later,
+    and again, without end. pooltool then moves 10% of the chaser's radial
+    momentum to the chased ball, which separates them but *adds* kinetic
+    energy; here the chaser only loses that 10% of its radial speed, which
+    separates them just the same while energy never grows."""
     s1 = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
     s2 = np.sqrt(vel[j, 0] ** 2 + vel[j, 1] ** 2)
     if not (s1 > 0.0 and s2 > 0.0):
@@ -159,16 +163,11 @@ def _continually_touching(pos, vel, i, j):
     v2 = vel[j, 0] * nx + vel[j, 1] * ny
     cos_sim = (vel[i, 0] * vel[j, 0] + vel[i, 1] * vel[j, 1]) / (s1 * s2)
     if abs(v2 - v1) < 0.01 and cos_sim > 0.9:
+        # ball i sits behind ball j along n: it is the chaser when v1 > v2
+        # (already separating pairs are left alone)
         if v1 > v2:
-            stolen = 0.1 * v1
-            n1, n2 = v1 - stolen, v2 + stolen
-        else:
-            stolen = 0.1 * v2
-            n1, n2 = v1 + stolen, v2 - stolen
-        vel[i, 0] += (n1 - v1) * nx
-        vel[i, 1] += (n1 - v1) * ny
-        vel[j, 0] += (n2 - v2) * nx
-        vel[j, 1] += (n2 - v2) * ny
+            vel[i, 0] -= 0.1 * v1 * nx
+            vel[i, 1] -= 0.1 * v1 * ny
 
 
 @njit(cache=True)

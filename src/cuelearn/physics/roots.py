@@ -128,11 +128,13 @@ def _cubic_critical_split(c3: float, c2: float, c1: float, c0: float, T: float, 
 def first_descending_root(c4: float, c3: float, c2: float, c1: float, c0: float, T: float) -> float:
     """First time in (0, T] where the polynomial goes from > 0 to <= 0.
 
-    Returns ``inf`` if it never does. The caller handles ``f(0) <= 0`` (already
-    in contact) itself, since whether that is an event depends on the approach
-    velocity.
+    Returns ``inf`` if it never does. ``f(0) <= 0`` (in contact now) is not a
+    descending crossing: whether that is an event depends on the approach
+    velocity, which the caller decides; a later crossing (after the bodies
+    separate, or after a ball comes round the end of a cushion segment it was
+    already closer than R to) is found as usual.
     """
-    if not (T > 0.0) or c0 <= 0.0:
+    if not (T > 0.0):
         return INF
     if T == INF:
         T = 1.0e4

@@ -28,11 +28,10 @@ def ball_ball_time(
     Cy = cy2 - cy1
     contact = 2.0 * R
     dist = math.sqrt(Cx * Cx + Cy * Cy)
-    if dist - contact <= 0.0:
-        # In contact: an event now only if the gap is closing.
-        return 0.0 if (Cx * Bx + Cy * By) < 0.0 else np.inf
+    if dist - contact <= 0.0 and (Cx * Bx + Cy * By) < 0.0:
+        return 0.0  # in contact and the gap is closing
     # Cheap rejection: neither ball can travel far enough within T.
-    if T != np.inf:
+    if dist > contact and T != np.inf:
         reach = math.sqrt(Bx * Bx + By * By) * T + math.sqrt(Ax * Ax + Ay * Ay) * T * T
         if dist - contact > reach:
             return np.inf
@@ -41,6 +40,6 @@ def ball_ball_time(
     c2 = Bx * Bx + By * By + 2.0 * (Ax * Cx + Ay * Cy)
     c1 = 2.0 * (Bx * Cx + By * Cy)
     c0 = Cx * Cx + Cy * Cy - contact * contact
-    if c0 <= 0.0:
-        return 0.0 if c1 < 0.0 else np.inf
+    if c0 <= 0.0 and c1 < 0.0:
+        return 0.0
     return first_descending_root(c4, c3, c2, c1, c0, T)

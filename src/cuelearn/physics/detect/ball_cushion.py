@@ -27,20 +27,22 @@ def _linear_side(ax, ay, bx, by, cx, cy, p1x, p1y, p2x, p2y, lx, ly, l0, side, R
     c2 = side * (lx * ax + ly * ay)
     c1 = side * (lx * bx + ly * by)
     c0 = side * (lx * cx + ly * cy + l0) - R * norm
-    if c0 <= 0.0:
-        if c0 < -R * norm:
-            return np.inf  # centre beyond the line itself: not this segment's business
-        tau = 0.0 if c1 < 0.0 else np.inf
-    else:
-        tau = first_descending_root(0.0, 0.0, c2, c1, c0, T)
+    dx = p2x - p1x
+    dy = p2y - p1y
+    dd = dx * dx + dy * dy
+    if -R * norm <= c0 <= 0.0 and c1 < 0.0:
+        # closer than R to the line and approaching: a contact now if the centre
+        # projects onto the segment
+        s = ((cx - p1x) * dx + (cy - p1y) * dy) / dd
+        if 0.0 <= s <= 1.0:
+            return 0.0
+    tau = first_descending_root(0.0, 0.0, c2, c1, c0, T)
     if tau == np.inf:
         return tau
     # the contact must lie on the segment (projection parameter in [0, 1])
     x = cx + bx * tau + ax * tau * tau
     y = cy + by * tau + ay * tau * tau
-    dx = p2x - p1x
-    dy = p2y - p1y
-    s = ((x - p1x) * dx + (y - p1y) * dy) / (dx * dx + dy * dy)
+    s = ((x - p1x) * dx + (y - p1y) * dy) / dd
     if 0.0 <= s <= 1.0:
         return tau
     return np.inf
@@ -70,9 +72,9 @@ def circle_contact_time(ax, ay, bx, by, cx, cy, ox: float, oy: float, radius: fl
     c2 = bx * bx + by * by + 2.0 * (ax * Cx + ay * Cy)
     c1 = 2.0 * (bx * Cx + by * Cy)
     c0 = Cx * Cx + Cy * Cy - radius * radius
-    if c0 <= 0.0:
-        return 0.0 if c1 < 0.0 else np.inf
-    if T != np.inf:
+    if c0 <= 0.0 and c1 < 0.0:
+        return 0.0
+    if c0 > 0.0 and T != np.inf:
         reach = math.sqrt(bx * bx + by * by) * T + math.sqrt(c4) * T * T
         if math.sqrt(Cx * Cx + Cy * Cy) - radius > reach:
             return np.inf

@@ -1,0 +1,128 @@
+"""Exploration (section 2.1.4): the shot played is drawn from a Gaussian about
+the network's output, with a spread set by the player's rank and confidence.
+
+The rule (also in docs/players.md)
+----------------------------------
+The network's output is read as a shot (power p in [0, 1], angle a in
+radians). The shot played is::
+
+    p' = reflect_[0,1](p + sigma_p * N(0, 1))
+    a' = a + sigma_a * N(0, 1)                       (mod 2 pi)
+
+    sigma_p = rank * SIGMA_V / max_speed + explore * (1 - c) * SIGMA_P_FULL
+    sigma_a = rank * SIGMA_PHI           + explore * (1 - c) * SIGMA_A_FULL
+
+* ``rank`` is a fixed skill spread in units of the computer-pool tournament
+  noise (ICGA / FastFiz: sigma_phi = 0.125 deg, sigma_V = 0.075 m/s; "low
+  noise" = 1, "high noise" = 5). rank 0 is a noiseless player.
+* ``c`` in [0, 1] is the player's confidence and ``explore`` (1 while
+  training, 0 to play at the rank's spread only) switches the exploration term
+  on. At c = 0 the Gaussian spans every shot: sigma_a = pi makes the angle
+  nearly uniform on the circle and sigma_p = 0.5 (reflected at 0 and 1) covers
+  the power range -- the paper's "at the first stage the rank of the network
+  will allow the Gaussian output to vary over the whole range of
+  possibilities". At c = 1 only the rank's spread is left.
+* Confidence grows with success. After every shot, with s = 1 when the shot
+  scored > 0 (the same test that makes a positive-reinforcement target) and
+  0 otherwise::
+
+      c <- clip(c + step * (s - target_success), 0, 1)
+
+  i.e. +step*(1 - q) on a success and -step*q on a failure, q =
+  ``target_success``. The mean drift is step*(P(success) - q), so c rises
+  while the player, noise included, succeeds more often than q, and falls
+  when it succeeds less. This is the success-rule step-size control of
+  evolution strategies (Rechenberg's 1/5 rule, with q = 1/2 here): the spread
+  settles where a fraction q of the noisy shots succeed; a network that beats
+  q even when played without noise drives c to 1 and plays at its rank. It
+  also gives the paper's escape from oscillations: a player repeating a shot
+  that fails (potting the white from its spot) loses confidence, so its
+  spread widens and the search pivots elsewhere (section 3).
+
+Defaults: step = 0.01 (a run of about 100 more successes than the q-rate
+moves c from 0 to 1 at q = 1/2), q = 0.5, c starts at 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["Exploration", "SIGMA_PHI", "SIGMA_V", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01"]
+
+SIGMA_PHI = math.radians(0.125)  # rad, tournament noise on the cue angle, per rank unit
+SIGMA_V = 0.075  # m/s, tournament noise on the cue speed, per rank unit
+SIGMA_P_FULL = 0.5  # power spread at confidence 0 (power in [0, 1])
+SIGMA_A_FULL = math.pi  # angle spread at confidence 0 (rad)
+
+
+def reflect01(x: np.ndarray) -> np.ndarray:
+    """Fold values into [0, 1] by reflection at 0 and 1."""
+    y = np.mod(np.asarray(x, dtype=np.float64), 2.0)
+    return np.where(y > 1.0, 2.0 - y, y)
+
+
+@dataclass
+class Exploration:
+    """Gaussian shot noise with a rank spread and a confidence-scaled exploration spread.
+
+    rank: tournament-noise magnitudes (>= 0). explore: 1 while training, 0 for
+    rank-only play. confidence: c in [0, 1]. step, target_success: the
+    confidence rule above. max_speed: m/s at power 1 (turns sigma_V into a
+    power spread).
+    """
+
+    rank: float = 0.0
+    explore: float = 1.0
+    confidence: float = 0.0
+    step: float = 0.01
+    target_success: float = 0.5
+    max_speed: float = 6.0
+    sigma_p_full: float = SIGMA_P_FULL
+    sigma_a_full: float = SIGMA_A_FULL
+
+    def __post_init__(self) -> None:
+        for name in ("rank", "explore", "step", "max_speed", "sigma_p_full", "sigma_a_full"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"exploration {name} must be a finite number >= 0, got {v!r}")
+        if not 0.0 <= self.confidence <= 1.0:
+            raise ValueError(f"confidence must lie in [0, 1], got {self.confidence!r}")
+        if not 0.0 < self.target_success < 1.0:
+            raise ValueError(f"target success rate must lie in (0, 1), got {self.target_success!r}")
+        if self.max_speed <= 0:
+            raise ValueError("max_speed must be positive")
+
+    def sigmas(self) -> tuple[float, float]:
+        """(sigma_power, sigma_angle in rad) at the current confidence."""
+        free = self.explore * (1.0 - self.confidence)
+        sp = self.rank * SIGMA_V / self.max_speed + free * self.sigma_p_full
+        sa = self.rank * SIGMA_PHI + free * self.sigma_a_full
+        return sp, sa
+
+    def sample(self, power, angle, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi)."""
+        p = np.asarray(power, dtype=np.float64).reshape(-1)
+        a = np.asarray(angle, dtype=np.float64).reshape(-1)
+        sp, sa = self.sigmas()
+        noise = rng.standard_normal((2, p.shape[0]))
+        return reflect01(p + sp * noise[0]), np.mod(a + sa * noise[1], 2.0 * math.pi)
+
+    def update(self, success: bool) -> float:
+        """Apply the confidence rule after one shot; returns the new confidence."""
+        s = 1.0 if success else 0.0
+        self.confidence = min(1.0, max(0.0, self.confidence + self.step * (s - self.target_success)))
+        return self.confidence
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Exploration":
+        known = set(cls.__dataclass_fields__)
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown exploration keys: {', '.join(sorted(unknown))}")
+        return cls(**d)

@@ -1,0 +1,22 @@
+"""cuelearn.game: the paper's game (layouts, turns, scoring); no agents, no rendering.
+
+>>> from cuelearn.game import PoolGame
+>>> game = PoolGame("pool-7ft", layout="rack")
+>>> outcome = game.play(power=0.8, angle=1.5708)   # straight up the table into the rack
+>>> outcome.first_hit
+'r1'
+
+See ``docs/game.md`` for the rules and the layout file format.
+"""
+
+from .game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED, GameOver, PoolGame, TurnOutcome
+from .layout import (BALL_IDS, N_REDS, RED_IDS, WHITE, Layout, LayoutError, check_layout, layout_from_spec,
+                     load_layout, nearest_free_spot, parse_layout, rack_layout, random_layout)
+from .rules import RED_HIT, RED_POTTED, WHITE_POTTED, score_turn, settle
+
+__all__ = [
+    "PoolGame", "TurnOutcome", "GameOver", "DEFAULT_MAX_SHOTS", "DEFAULT_MAX_SPEED",
+    "BALL_IDS", "RED_IDS", "WHITE", "N_REDS", "Layout", "LayoutError", "check_layout", "layout_from_spec",
+    "load_layout", "parse_layout", "rack_layout", "random_layout", "nearest_free_spot",
+    "RED_POTTED", "RED_HIT", "WHITE_POTTED", "score_turn", "settle",
+]

@@ -1,0 +1,240 @@
+"""The paper's game: one table, 15 reds and a white, turns scored per the paper.
+
+A turn maps the paper's action to a cue strike on the white:
+
+* ``power`` in [0, 1] -> cue speed ``V0 = power * max_speed`` (m/s, default
+  ``max_speed`` 6 m/s);
+* ``angle`` (radians, counter-clockwise from +x: the direction the white is
+  sent) -> ``phi = degrees(angle)``;
+* centre-ball by default; ``theta`` (cue elevation, degrees) and ``a``, ``b``
+  (side and top/bottom tip offsets, in ball radii) for players that use spin.
+
+The shot is simulated with the physics' default models (frictional-inelastic
+ball-ball, Han 2005 cushions), then :meth:`PoolGame.apply` scores it and
+settles the table (``rules``). ``apply`` takes a result simulated anywhere
+(``simulate`` or one table of ``simulate_batch``), which is how the vector
+environment and the node graph share exactly these rules.
+
+The game ends when every red is potted or after ``max_shots`` shots.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..physics import POCKETED, BallParams, BallState, CueParams, Models, ShotResult, Strike, Table, get_table, simulate
+from ..physics.table import TABLE_NAMES
+from .layout import BALL_IDS, RED_IDS, WHITE, Layout, LayoutError, check_layout, layout_from_spec, random_layout
+from .rules import newly_potted, score_turn, settle
+
+__all__ = ["PoolGame", "TurnOutcome", "DEFAULT_MAX_SHOTS", "DEFAULT_MAX_SPEED", "GameOver"]
+
+DEFAULT_MAX_SHOTS = 300
+DEFAULT_MAX_SPEED = 6.0  # m/s, the cue speed at power 1
+
+_WHITE_ROW = BALL_IDS.index(WHITE)
+
+
+class GameOver(RuntimeError):
+    """A shot was asked for after the game ended."""
+
+
+@dataclass
+class TurnOutcome:
+    """What one turn did.
+
+    first_hit: id of the first ball the white touched (None: it hit none).
+    potted: red id -> pocket id for the reds potted on this shot.
+    white_potted: the white went into a pocket (``white_pocket`` names it).
+    hit_red: the white's first contact was a red.
+    cushion_hits: cushion and jaw contacts of all balls on this shot.
+    reward: the paper's score for the turn (``rules.score_turn``).
+    strike: the cue strike played. result: the physics' ``ShotResult``
+    (``result.events`` is the event log when the shot was recorded).
+    game_over: the game ended with this turn; ``terminated``: because every
+    red is potted; ``truncated``: because the shot limit was reached.
+    shot: 1-based number of this shot in the game; total: the game's score
+    after it; reds_left: reds still on the table.
+    moved: id -> (x, y) m of each ball the rules placed after the shot (the
+    respotted white, a ball pulled out of a pocket mouth).
+    """
+
+    first_hit: str | None
+    potted: dict[str, str]
+    white_potted: bool
+    hit_red: bool
+    cushion_hits: int
+    reward: float
+    strike: Strike
+    result: ShotResult
+    game_over: bool
+    white_pocket: str | None = None
+    terminated: bool = False
+    truncated: bool = False
+    shot: int = 0
+    total: float = 0.0
+    reds_left: int = 0
+    moved: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """Plain JSON-able summary (no state arrays)."""
+        return {
+            "shot": self.shot, "reward": self.reward, "total": self.total,
+            "first_hit": self.first_hit, "hit_red": self.hit_red,
+            "potted": list(self.potted), "pockets": dict(self.potted),
+            "white_potted": self.white_potted, "white_pocket": self.white_pocket,
+            "cushion_hits": self.cushion_hits, "reds_left": self.reds_left,
+            "game_over": self.game_over, "terminated": self.terminated, "truncated": self.truncated,
+            "moved": {k: {"x": v[0], "y": v[1]} for k, v in self.moved.items()},
+            "strike": {"V0": self.strike.V0, "phi": self.strike.phi, "theta": self.strike.theta,
+                       "a": self.strike.a, "b": self.strike.b},
+            "events": self.result.n_events, "duration": self.result.duration,
+            "sim_truncated": self.result.truncated,
+        }
+
+
+class PoolGame:
+    """One game of the paper's pool.
+
+    Args:
+        table: table name (``pool-7ft``, ``pool-9ft``, ``snooker-12ft``) or a ``Table``.
+        layout: ``"rack"`` (default), ``"random"`` (a seeded random layout per
+            game), a :class:`Layout`, or a layout file path.
+        max_shots: shots after which the game ends (default 300).
+        max_speed: cue speed (m/s) at power 1 (default 6).
+        seed: seeds the random layouts drawn by :meth:`reset` (int, None or a
+            ``numpy.random.Generator``).
+        models, params, cue: physics models and parameters (defaults: the
+            paper's game uses the physics defaults).
+    """
+
+    def __init__(self, table: Table | str = "pool-7ft", layout="rack", max_shots: int = DEFAULT_MAX_SHOTS,
+                 max_speed: float = DEFAULT_MAX_SPEED, seed=None, *, models: Models = Models(),
+                 params: BallParams = BallParams(), cue: CueParams = CueParams()) -> None:
+        if isinstance(table, str):
+            if table not in TABLE_NAMES:
+                raise ValueError(f"unknown table {table!r}; known tables: {', '.join(TABLE_NAMES)}")
+            table = get_table(table)
+        if int(max_shots) < 1:
+            raise ValueError(f"max_shots must be >= 1, got {max_shots}")
+        if not (math.isfinite(max_speed) and max_speed > 0):
+            raise ValueError(f"max_speed must be a positive number of m/s, got {max_speed}")
+        self.table: Table = table
+        self.layout_spec = layout
+        self.max_shots = int(max_shots)
+        self.max_speed = float(max_speed)
+        self.models = models
+        self.params = params
+        self.cue = cue
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, layout=None, seed=None) -> BallState:
+        """Start a new game and return its state.
+
+        layout: as in the constructor (default: the constructor's). With
+        ``"random"``, ``seed`` picks the layout (an int or a Generator);
+        without one it is drawn from the game's own generator.
+        """
+        spec = self.layout_spec if layout is None else layout
+        if isinstance(spec, str) and spec == "random":
+            lay = random_layout(self._rng if seed is None else seed, self.table, params=self.params)
+        else:
+            lay = layout_from_spec(spec, self.table, params=self.params)
+        if lay.table != self.table.name:
+            raise LayoutError(f"the layout is for table {lay.table} but the game is on {self.table.name}")
+        check_layout(lay, self.params)
+        self.layout: Layout = lay
+        self.state: BallState = lay.to_state()
+        self.shots = 0
+        self.total = 0.0
+        self.last: TurnOutcome | None = None
+        return self.state
+
+    @property
+    def reds_left(self) -> int:
+        """Reds still on the table."""
+        return int(np.count_nonzero(self.state.motion[1:] != POCKETED))
+
+    @property
+    def game_over(self) -> bool:
+        """All reds potted, or ``max_shots`` shots played."""
+        return self.reds_left == 0 or self.shots >= self.max_shots
+
+    @property
+    def white_start(self) -> tuple[float, float]:
+        """Where the white goes back to when potted: its place in this game's layout (m)."""
+        return self.layout.white
+
+    # ------------------------------------------------------------------ turns
+
+    def strike_for(self, power: float, angle: float, theta: float = 0.0, a: float = 0.0, b: float = 0.0) -> Strike:
+        """The cue strike for an action: ``V0 = power * max_speed`` (m/s),
+        ``phi = degrees(angle)`` (angle in radians, counter-clockwise from +x).
+
+        Raises:
+            ValueError: power not a finite number in [0, 1], a non-finite angle,
+                or spin parameters the cue cannot play.
+        """
+        power = float(power)
+        angle = float(angle)
+        if not (math.isfinite(power) and 0.0 <= power <= 1.0):
+            raise ValueError(f"power must be a number in [0, 1], got {power}")
+        if not math.isfinite(angle):
+            raise ValueError(f"angle must be a finite number of radians, got {angle}")
+        phi = math.degrees(angle) % 360.0
+        return Strike(WHITE, power * self.max_speed, phi, float(theta), float(a), float(b))
+
+    prepare = strike_for  # the architecture's name for the action -> Strike step
+
+    def play(self, power: float, angle: float, theta: float = 0.0, a: float = 0.0, b: float = 0.0,
+             record: bool = False) -> TurnOutcome:
+        """Play one turn: strike, simulate, score, settle. ``record`` keeps the
+        event log in ``outcome.result.events`` (for animations)."""
+        self._check_not_over()
+        strike = self.strike_for(power, angle, theta, a, b)
+        result = simulate(self.table, self.state, strike, models=self.models, params=self.params,
+                          cue=self.cue, record=record, validate=False)
+        return self.apply(strike, result)
+
+    def apply(self, strike: Strike, result: ShotResult) -> TurnOutcome:
+        """Score ``result`` (the shot ``strike`` simulated from :attr:`state`,
+        by ``simulate`` or ``simulate_batch``) and move the game on."""
+        self._check_not_over()
+        before = self.state
+        after = result.state
+        if after.ids != BALL_IDS:
+            raise ValueError("the result is not a shot of this game (ball ids differ)")
+        rows = newly_potted(before, after)
+        pockets = self.table.pocket_ids
+        potted = {BALL_IDS[k]: pockets[int(after.pocket[k])] for k in rows if k != _WHITE_ROW}
+        white_potted = _WHITE_ROW in rows
+        first_hit = result.first_hit_id
+        hit_red = first_hit is not None and first_hit in RED_IDS
+        reward = score_turn(len(potted), white_potted, hit_red)
+
+        self.state, moved = settle(self.table, after, self.white_start, self.params.R)
+        self.shots += 1
+        self.total += reward
+        reds_left = self.reds_left
+        terminated = reds_left == 0
+        truncated = not terminated and self.shots >= self.max_shots
+        outcome = TurnOutcome(
+            first_hit=first_hit, potted=potted, white_potted=white_potted, hit_red=hit_red,
+            cushion_hits=int(result.cushion_hits), reward=reward, strike=strike, result=result,
+            game_over=terminated or truncated,
+            white_pocket=pockets[int(after.pocket[_WHITE_ROW])] if white_potted else None,
+            terminated=terminated, truncated=truncated, shot=self.shots, total=self.total,
+            reds_left=reds_left, moved=moved,
+        )
+        self.last = outcome
+        return outcome
+
+    def _check_not_over(self) -> None:
+        if self.game_over:
+            raise GameOver("the game is over (all reds potted or the shot limit reached); call reset()")

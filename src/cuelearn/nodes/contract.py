@@ -1,0 +1,489 @@
+"""The node graph's wire contract: the single place that names keys and payload fields.
+
+For a table with id ``<t>`` (documented in ``docs/nodes.md``; outside clients depend on it):
+
+* ``cuelearn/<t>/balls`` (published after every reset and shot), JSON
+  ``{"seq": n, "balls": [{"id": "white", "x": .., "y": .., "potted": false}, ...]}``:
+  all 16 balls in ``BALL_IDS`` order, metres, table coordinates.
+* ``cuelearn/<t>/top_view`` (published with every ``balls`` message): the 256x128 top view as
+  98,304 bytes of BGR8, row-major, 128 rows of 256; the attachment is ``seq`` as decimal text.
+* ``cuelearn/<t>/score`` (published after every shot), JSON ``{"seq", "reward", "potted",
+  "white_potted", "hit_red", "shots", "total", "game_over"}``.
+* ``cuelearn/<t>/shot`` (queryable): request ``{"power": p, "angle": a}`` (power in [0, 1],
+  angle in radians; optional ``theta``, ``a``, ``b``); reply: the score message plus ``"balls"``.
+* ``cuelearn/<t>/reset`` (queryable): request ``{"layout": "rack" | "random", "seed": s}``
+  (both optional); reply: the balls message.
+* A malformed request gets an error reply whose payload is ``{"error": "<one sentence>"}``.
+
+Everything here is plain Python (no zenoh, no game): encoders build the exact messages,
+decoders check them and raise ``ContractError`` with one clear sentence.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Sequence
+
+# ---------------------------------------------------------------- keys
+
+PREFIX = "cuelearn"
+BALLS = "balls"
+TOP_VIEW = "top_view"
+SCORE = "score"
+SHOT = "shot"
+RESET = "reset"
+#: Published topics and served queryables of one table.
+TOPICS = (BALLS, TOP_VIEW, SCORE)
+SERVICES = (SHOT, RESET)
+
+# A table id is one key-expression chunk: no '/', no wildcards or other reserved characters.
+_TABLE_ID_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
+MAX_TABLE_ID = 64
+
+
+def check_table_id(table_id: str) -> str:
+    """Return ``table_id`` if it can name a table (letters, digits, ``_ . -``), else raise ``ContractError``."""
+    if not isinstance(table_id, str) or not _TABLE_ID_RE.match(table_id) or len(table_id) > MAX_TABLE_ID:
+        raise ContractError(
+            f"table id {table_id!r} must be 1-{MAX_TABLE_ID} letters, digits, '_', '.' or '-' (no '/' or wildcards)")
+    return table_id
+
+
+def parse_table_ids(text: str | Iterable[str]) -> list[str]:
+    """Table ids from ``"t1,t2"`` (or a list of such strings): checked, in order, no duplicates."""
+    parts = [text] if isinstance(text, str) else list(text)
+    ids: list[str] = []
+    for part in parts:
+        for t in str(part).split(","):
+            t = t.strip()
+            if not t:
+                continue
+            check_table_id(t)
+            if t in ids:
+                raise ContractError(f"table id {t!r} is given twice")
+            ids.append(t)
+    if not ids:
+        raise ContractError("give at least one table id, for example t1 or t1,t2")
+    return ids
+
+
+def key(table_id: str, name: str) -> str:
+    """The key of topic or queryable ``name`` (one of ``TOPICS + SERVICES``) of table ``table_id``."""
+    if name not in TOPICS + SERVICES:
+        raise ValueError(f"unknown key name {name!r}; expected one of {TOPICS + SERVICES}")
+    return f"{PREFIX}/{check_table_id(table_id)}/{name}"
+
+
+def balls_key(table_id: str) -> str:
+    return key(table_id, BALLS)
+
+
+def top_view_key(table_id: str) -> str:
+    return key(table_id, TOP_VIEW)
+
+
+def score_key(table_id: str) -> str:
+    return key(table_id, SCORE)
+
+
+def shot_key(table_id: str) -> str:
+    return key(table_id, SHOT)
+
+
+def reset_key(table_id: str) -> str:
+    return key(table_id, RESET)
+
+
+def table_wildcard(table_id: str) -> str:
+    """Key expression matching every key of one table (``cuelearn/<t>/**``)."""
+    return f"{PREFIX}/{check_table_id(table_id)}/**"
+
+
+def split_key(key_expr: str) -> tuple[str, str]:
+    """``"cuelearn/t1/balls"`` -> ``("t1", "balls")``; raises ``ContractError`` for other keys."""
+    parts = str(key_expr).split("/")
+    if len(parts) != 3 or parts[0] != PREFIX or parts[2] not in TOPICS + SERVICES:
+        raise ContractError(f"{key_expr!r} is not a cuelearn key (cuelearn/<table>/<name>)")
+    return check_table_id(parts[1]), parts[2]
+
+
+# ---------------------------------------------------------------- payload fields
+
+#: Ball ids in message order: the white, then the reds as in the layout files.
+BALL_IDS: tuple[str, ...] = ("white",) + tuple(f"r{i}" for i in range(1, 16))
+RED_IDS: tuple[str, ...] = BALL_IDS[1:]
+N_BALLS = len(BALL_IDS)
+
+BALL_FIELDS = ("id", "x", "y", "potted")
+BALLS_FIELDS = ("seq", "balls")
+SCORE_FIELDS = ("seq", "reward", "potted", "white_potted", "hit_red", "shots", "total", "game_over")
+SHOT_REPLY_FIELDS = SCORE_FIELDS + ("balls",)
+SHOT_FIELDS = ("power", "angle", "theta", "a", "b")
+SHOT_REQUIRED = ("power", "angle")
+RESET_FIELDS = ("layout", "seed")
+LAYOUTS = ("rack", "random")
+ERROR_FIELD = "error"
+
+TOP_VIEW_WIDTH = 256
+TOP_VIEW_HEIGHT = 128
+TOP_VIEW_CHANNELS = 3  # BGR8
+TOP_VIEW_SHAPE = (TOP_VIEW_HEIGHT, TOP_VIEW_WIDTH, TOP_VIEW_CHANNELS)
+TOP_VIEW_BYTES = TOP_VIEW_WIDTH * TOP_VIEW_HEIGHT * TOP_VIEW_CHANNELS  # 98,304
+
+JSON_ENCODING = "application/json"
+TOP_VIEW_ENCODING = "application/octet-stream"
+
+#: Largest seed a reset accepts (numpy's SeedSequence takes any non-negative int; keep it sane).
+MAX_SEED = 2**63 - 1
+
+
+class ContractError(ValueError):
+    """A payload that breaks the contract; ``str(exc)`` is one sentence for the other side."""
+
+
+# ---------------------------------------------------------------- JSON helpers
+
+def _reject_constant(name: str):
+    raise ContractError(f"{name} is not allowed in a request (numbers must be finite)")
+
+
+def loads(payload: bytes | bytearray | memoryview | str | None, what: str) -> Any:
+    """Parse a JSON payload strictly (no NaN/Infinity); ``what`` names it in errors."""
+    if payload is None:
+        raise ContractError(f"the {what} has no payload; send a JSON object")
+    if isinstance(payload, (bytes, bytearray, memoryview)):
+        try:
+            text = bytes(payload).decode("utf-8")
+        except UnicodeDecodeError:
+            raise ContractError(f"the {what} is not UTF-8 text; send a JSON object") from None
+    else:
+        text = payload
+    if not text.strip():
+        raise ContractError(f"the {what} is empty; send a JSON object")
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except ContractError:
+        raise
+    except (json.JSONDecodeError, RecursionError) as exc:
+        msg = exc.msg if isinstance(exc, json.JSONDecodeError) else "nested too deeply"
+        raise ContractError(f"the {what} is not valid JSON ({msg})") from None
+
+
+def dumps(message: Mapping[str, Any]) -> bytes:
+    """Compact UTF-8 JSON; refuses NaN/Infinity so every message stays valid JSON."""
+    return json.dumps(message, separators=(",", ":"), allow_nan=False).encode("utf-8")
+
+
+def _object(value: Any, what: str) -> dict:
+    if not isinstance(value, dict):
+        raise ContractError(f"the {what} must be a JSON object, got {_json_type(value)}")
+    return value
+
+
+def _json_type(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return "an object"
+
+
+def _unknown_fields(obj: Mapping[str, Any], allowed: Sequence[str], what: str) -> None:
+    extra = [k for k in obj if k not in allowed]
+    if extra:
+        raise ContractError(f"the {what} has unknown field {extra[0]!r}; allowed fields: {', '.join(allowed)}")
+
+
+def _number(obj: Mapping[str, Any], name: str, what: str, default: float | None = None) -> float:
+    if name not in obj or obj[name] is None:
+        if default is None:
+            raise ContractError(f"the {what} is missing {name!r}")
+        return default
+    v = obj[name]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ContractError(f"{name!r} must be a number, got {_json_type(v)}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise ContractError(f"{name!r} must be a finite number, got {v}")
+    return v
+
+
+def _integer(obj: Mapping[str, Any], name: str, what: str) -> int:
+    if name not in obj:
+        raise ContractError(f"the {what} is missing {name!r}")
+    v = obj[name]
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ContractError(f"{name!r} in the {what} must be an integer, got {_json_type(v)}")
+    return v
+
+
+def _boolean(obj: Mapping[str, Any], name: str, what: str) -> bool:
+    if name not in obj:
+        raise ContractError(f"the {what} is missing {name!r}")
+    v = obj[name]
+    if not isinstance(v, bool):
+        raise ContractError(f"{name!r} in the {what} must be true or false, got {_json_type(v)}")
+    return v
+
+
+# ---------------------------------------------------------------- requests
+
+@dataclass(frozen=True)
+class ShotRequest:
+    """``{"power": p, "angle": a}`` plus optional ``theta``, ``a``, ``b``.
+
+    power in [0, 1] (fraction of the game's maximum cue speed); angle in radians,
+    counter-clockwise from +x, the direction the white is sent; theta (cue elevation), a and b
+    (tip offsets) as the game's ``strike_for`` takes them (degrees, ball radii).
+    """
+
+    power: float
+    angle: float
+    theta: float = 0.0
+    a: float = 0.0
+    b: float = 0.0
+
+    def to_json(self) -> dict[str, float]:
+        out = {"power": float(self.power), "angle": float(self.angle)}
+        for name in ("theta", "a", "b"):
+            v = float(getattr(self, name))
+            if v != 0.0:
+                out[name] = v
+        return out
+
+    def encode(self) -> bytes:
+        return dumps(self.to_json())
+
+
+@dataclass(frozen=True)
+class ResetRequest:
+    """``{"layout": "rack" | "random", "seed": s}``, both optional (``None`` = the node's default)."""
+
+    layout: str | None = None
+    seed: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.layout is not None:
+            out["layout"] = self.layout
+        if self.seed is not None:
+            out["seed"] = int(self.seed)
+        return out
+
+    def encode(self) -> bytes:
+        return dumps(self.to_json())
+
+
+def decode_shot_request(payload: bytes | str | None) -> ShotRequest:
+    """Check a shot request; raises ``ContractError`` naming the first problem."""
+    obj = _object(loads(payload, "shot request"), "shot request")
+    _unknown_fields(obj, SHOT_FIELDS, "shot request")
+    power = _number(obj, "power", "shot request")
+    if not 0.0 <= power <= 1.0:
+        raise ContractError(f"'power' must lie in [0, 1], got {power}")
+    angle = _number(obj, "angle", "shot request")
+    theta = _number(obj, "theta", "shot request", default=0.0)
+    a = _number(obj, "a", "shot request", default=0.0)
+    b = _number(obj, "b", "shot request", default=0.0)
+    return ShotRequest(power, angle, theta, a, b)
+
+
+def decode_reset_request(payload: bytes | str | None) -> ResetRequest:
+    """Check a reset request; an absent or empty payload means all defaults."""
+    if payload is None or (isinstance(payload, (bytes, bytearray, memoryview)) and len(payload) == 0) or (
+            isinstance(payload, str) and not payload.strip()):
+        return ResetRequest()
+    obj = _object(loads(payload, "reset request"), "reset request")
+    _unknown_fields(obj, RESET_FIELDS, "reset request")
+    layout = obj.get("layout")
+    if layout is not None:
+        if not isinstance(layout, str):
+            raise ContractError(f"'layout' must be \"rack\" or \"random\", got {_json_type(layout)}")
+        if layout not in LAYOUTS:
+            raise ContractError(f"unknown layout {layout!r}; expected \"rack\" or \"random\"")
+    seed = obj.get("seed")
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise ContractError(f"'seed' must be a non-negative integer, got {_json_type(seed)}")
+        if not 0 <= seed <= MAX_SEED:
+            raise ContractError(f"'seed' must be a non-negative integer below 2**63, got {seed}")
+    return ResetRequest(layout, seed)
+
+
+# ---------------------------------------------------------------- messages (encode)
+
+def ball_entries(ids: Sequence[str], xy: Any, potted: Sequence[bool]) -> list[dict[str, Any]]:
+    """``[{"id", "x", "y", "potted"}, ...]`` from ids, an (n, 2) array of metres and potted flags."""
+    out = []
+    for i, ball_id in enumerate(ids):
+        out.append({"id": str(ball_id), "x": float(xy[i][0]), "y": float(xy[i][1]), "potted": bool(potted[i])})
+    return out
+
+
+def balls_message(seq: int, balls: list[dict[str, Any]]) -> dict[str, Any]:
+    return {"seq": int(seq), "balls": balls}
+
+
+def score_message(seq: int, reward: float, potted: Iterable[str], white_potted: bool, hit_red: bool,
+                  shots: int, total: float, game_over: bool) -> dict[str, Any]:
+    """The score message; ``potted`` lists the reds potted by this shot, in ``BALL_IDS`` order."""
+    order = {b: i for i, b in enumerate(BALL_IDS)}
+    return {
+        "seq": int(seq),
+        "reward": float(reward),
+        "potted": sorted((str(p) for p in potted), key=lambda b: order.get(b, len(order))),
+        "white_potted": bool(white_potted),
+        "hit_red": bool(hit_red),
+        "shots": int(shots),
+        "total": float(total),
+        "game_over": bool(game_over),
+    }
+
+
+def shot_reply(score: Mapping[str, Any], balls: Mapping[str, Any]) -> dict[str, Any]:
+    """The shot reply: the score message plus the ``balls`` list of the same ``seq``."""
+    if score["seq"] != balls["seq"]:
+        raise ValueError("score and balls of one shot must carry the same seq")
+    out = dict(score)
+    out["balls"] = balls["balls"]
+    return out
+
+
+def error_message(text: str) -> dict[str, str]:
+    return {ERROR_FIELD: str(text)}
+
+
+def seq_attachment(seq: int) -> bytes:
+    """The top view's attachment: ``seq`` as decimal text."""
+    return str(int(seq)).encode("ascii")
+
+
+def encode_top_view(image: Any) -> bytes:
+    """The top view's payload from a (128, 256, 3) uint8 BGR array."""
+    import numpy as np
+
+    arr = np.asarray(image)
+    if arr.shape != TOP_VIEW_SHAPE or arr.dtype != np.uint8:
+        raise ValueError(f"the top view must be a {TOP_VIEW_SHAPE} uint8 array, got {arr.shape} {arr.dtype}")
+    return np.ascontiguousarray(arr).tobytes()
+
+
+# ---------------------------------------------------------------- messages (decode and check)
+
+def decode_top_view(payload: bytes | bytearray | memoryview):
+    """The (128, 256, 3) uint8 BGR array from a top-view payload."""
+    import numpy as np
+
+    data = bytes(payload)
+    if len(data) != TOP_VIEW_BYTES:
+        raise ContractError(f"a top view has {TOP_VIEW_BYTES} bytes, got {len(data)}")
+    return np.frombuffer(data, dtype=np.uint8).reshape(TOP_VIEW_SHAPE)
+
+
+def decode_seq_attachment(attachment: bytes | bytearray | memoryview | None) -> int:
+    if attachment is None:
+        raise ContractError("the top view has no attachment; it must carry seq as decimal text")
+    text = bytes(attachment).decode("ascii", errors="replace")
+    if not text.isdigit():
+        raise ContractError(f"the top view's attachment must be seq as decimal text, got {text!r}")
+    return int(text)
+
+
+def check_balls(balls: Any, what: str = "balls message") -> list[dict[str, Any]]:
+    if not isinstance(balls, list) or len(balls) != N_BALLS:
+        raise ContractError(f"the {what} must list all {N_BALLS} balls")
+    for expected, ball in zip(BALL_IDS, balls):
+        if not isinstance(ball, dict) or set(ball) != set(BALL_FIELDS):
+            raise ContractError(f"each ball in the {what} must have exactly the fields {', '.join(BALL_FIELDS)}")
+        if ball["id"] != expected:
+            raise ContractError(f"the {what} lists ball {ball['id']!r} where {expected!r} belongs")
+        _number(ball, "x", what)
+        _number(ball, "y", what)
+        _boolean(ball, "potted", what)
+    return balls
+
+
+def check_balls_message(obj: Any) -> dict[str, Any]:
+    what = "balls message"
+    obj = _object(obj, what)
+    if set(obj) != set(BALLS_FIELDS):
+        raise ContractError(f"the {what} must have exactly the fields {', '.join(BALLS_FIELDS)}")
+    if _integer(obj, "seq", what) < 0:
+        raise ContractError(f"seq in the {what} must be >= 0")
+    check_balls(obj["balls"], what)
+    return obj
+
+
+def _check_score_fields(obj: Mapping[str, Any], what: str) -> None:
+    if _integer(obj, "seq", what) < 0:
+        raise ContractError(f"seq in the {what} must be >= 0")
+    _number(obj, "reward", what)
+    _number(obj, "total", what)
+    if _integer(obj, "shots", what) < 0:
+        raise ContractError(f"shots in the {what} must be >= 0")
+    for name in ("white_potted", "hit_red", "game_over"):
+        _boolean(obj, name, what)
+    potted = obj.get("potted")
+    if not isinstance(potted, list) or any(p not in RED_IDS for p in potted) or len(set(potted)) != len(potted):
+        raise ContractError(f"'potted' in the {what} must list distinct red ids (r1..r15)")
+
+
+def check_score_message(obj: Any) -> dict[str, Any]:
+    what = "score message"
+    obj = _object(obj, what)
+    if set(obj) != set(SCORE_FIELDS):
+        raise ContractError(f"the {what} must have exactly the fields {', '.join(SCORE_FIELDS)}")
+    _check_score_fields(obj, what)
+    return obj
+
+
+def check_shot_reply(obj: Any) -> dict[str, Any]:
+    what = "shot reply"
+    obj = _object(obj, what)
+    if set(obj) != set(SHOT_REPLY_FIELDS):
+        raise ContractError(f"the {what} must have exactly the fields {', '.join(SHOT_REPLY_FIELDS)}")
+    _check_score_fields(obj, what)
+    check_balls(obj["balls"], what)
+    return obj
+
+
+def check_error_message(obj: Any) -> str:
+    obj = _object(obj, "error reply")
+    if set(obj) != {ERROR_FIELD} or not isinstance(obj[ERROR_FIELD], str) or not obj[ERROR_FIELD]:
+        raise ContractError('an error reply must be exactly {"error": "<sentence>"}')
+    return obj[ERROR_FIELD]
+
+
+def decode_balls_message(payload: bytes | str) -> dict[str, Any]:
+    return check_balls_message(loads(payload, "balls message"))
+
+
+def decode_score_message(payload: bytes | str) -> dict[str, Any]:
+    return check_score_message(loads(payload, "score message"))
+
+
+def decode_shot_reply(payload: bytes | str) -> dict[str, Any]:
+    return check_shot_reply(loads(payload, "shot reply"))
+
+
+def decode_error(payload: bytes | str) -> str:
+    return check_error_message(loads(payload, "error reply"))
+
+
+def score_of_reply(reply: Mapping[str, Any]) -> dict[str, Any]:
+    """The score message inside a shot reply."""
+    return {k: reply[k] for k in SCORE_FIELDS}
+
+
+def balls_of_reply(reply: Mapping[str, Any]) -> dict[str, Any]:
+    """The balls message inside a shot reply."""
+    return {"seq": reply["seq"], "balls": reply["balls"]}

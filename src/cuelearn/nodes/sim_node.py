@@ -1,0 +1,406 @@
+"""The simulator node: one or several tables of the paper's game served over Zenoh.
+
+Per table ``<t>`` it publishes ``cuelearn/<t>/balls``, ``cuelearn/<t>/top_view`` and
+``cuelearn/<t>/score`` and serves the ``cuelearn/<t>/shot`` and ``cuelearn/<t>/reset``
+queryables (the contract is in ``cuelearn.nodes.contract`` and ``docs/nodes.md``).
+
+How requests run:
+
+* Every request joins its table's queue in arrival order; a table runs one request at a
+  time, so shots on one table are never lost, reordered or interleaved.
+* One engine thread serves all tables of the process in rounds: each round takes the head
+  request of every table that has one and simulates the shots of that round together with
+  ``physics.simulate_batch`` (parallel over tables, bit-identical to ``simulate``), then
+  ``game.apply`` scores each one. One table alone uses ``game.play``.
+* For a request, in this order: ``balls`` and ``top_view`` (same ``seq``), ``score`` (shots
+  only), then the reply. Publishers block rather than drop (``CongestionControl.BLOCK``).
+* A malformed request gets ``{"error": "<sentence>"}`` as an error reply; the node logs it
+  and keeps serving. An unexpected failure is answered the same way (and logged in full).
+
+The node wraps ``cuelearn.game`` (never ``env``) and ``cuelearn.render`` for the top view.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import contract as C
+from .contract import ContractError, ResetRequest, ShotRequest
+
+log = logging.getLogger("cuelearn.nodes.sim")
+
+#: The game's defaults (the paper's game); a sim node may override them on its command line.
+DEFAULT_TABLE = "pool-7ft"
+DEFAULT_LAYOUT = "rack"
+DEFAULT_MAX_SHOTS = 300
+
+
+# ---------------------------------------------------------------- one table, no zenoh
+
+@dataclass
+class Frame:
+    """What one request produced: the messages to publish and the reply."""
+
+    seq: int
+    balls: dict[str, Any]                 # the balls message
+    score: dict[str, Any] | None = None   # the score message (shots only)
+    image: bytes | None = None            # top view payload (None when not rendered)
+
+    @property
+    def reply(self) -> dict[str, Any]:
+        return C.shot_reply(self.score, self.balls) if self.score is not None else self.balls
+
+
+class TableCore:
+    """One table's game and ``seq`` counter, with the contract's messages; no networking.
+
+    ``seq`` counts balls messages: the initial reset is ``seq`` 0 and every later reset or
+    shot takes the next number.
+    """
+
+    def __init__(self, table_id: str, *, table: str = DEFAULT_TABLE, layout: str = DEFAULT_LAYOUT,
+                 max_shots: int = DEFAULT_MAX_SHOTS, seed: int | None = None,
+                 renderer: Callable[[Any], np.ndarray] | None = None):
+        from cuelearn.game import PoolGame
+
+        self.table_id = C.check_table_id(table_id)
+        self.game = PoolGame(table=table, layout=layout, max_shots=max_shots, seed=seed)
+        self.renderer = renderer
+        self.seq = -1
+        ids = tuple(self.game.state.ids)
+        if ids != C.BALL_IDS:
+            raise RuntimeError(f"the game's balls {ids} differ from the contract's {C.BALL_IDS}")
+
+    # -- messages
+    def balls_message(self, seq: int) -> dict[str, Any]:
+        from cuelearn.physics import POCKETED
+
+        st = self.game.state
+        return C.balls_message(seq, C.ball_entries(st.ids, st.pos, st.motion == POCKETED))
+
+    def _frame(self, score_fields: dict[str, Any] | None, render: bool) -> Frame:
+        self.seq += 1
+        balls = self.balls_message(self.seq)
+        score = C.score_message(self.seq, **score_fields) if score_fields is not None else None
+        image = C.encode_top_view(self.renderer(self.game.state)) if (render and self.renderer) else None
+        return Frame(self.seq, balls, score, image)
+
+    # -- requests
+    def reset(self, req: ResetRequest = ResetRequest(), render: bool = True) -> Frame:
+        self.game.reset(layout=req.layout, seed=req.seed)
+        return self._frame(None, render)
+
+    def prepare_shot(self, req: ShotRequest):
+        """Check a shot against the game (game over, cue parameters) and return its ``Strike``;
+        raises ``ContractError`` (nothing changes) when it cannot be played."""
+        if self.game.game_over:
+            raise ContractError(f"the game on table {self.table_id} is over; send a reset to start a new one")
+        try:
+            return self.game.strike_for(req.power, req.angle, theta=req.theta, a=req.a, b=req.b)
+        except ValueError as exc:
+            raise ContractError(str(exc).rstrip(".")) from None
+
+    def play(self, req: ShotRequest, render: bool = True) -> Frame:
+        """Play one shot in process (``game.play``)."""
+        self.prepare_shot(req)
+        outcome = self.game.play(req.power, req.angle, theta=req.theta, a=req.a, b=req.b)
+        return self._finish(outcome, render)
+
+    def apply(self, strike, result, render: bool = True) -> Frame:
+        """Score a shot simulated elsewhere (``simulate_batch``) with ``game.apply``."""
+        return self._finish(self.game.apply(strike, result), render)
+
+    def _finish(self, outcome, render: bool) -> Frame:
+        g = self.game
+        fields = dict(reward=outcome.reward, potted=list(outcome.potted), white_potted=outcome.white_potted,
+                      hit_red=outcome.hit_red, shots=g.shots, total=g.total, game_over=g.game_over)
+        return self._frame(fields, render)
+
+
+def simulate_round(cores: Sequence[TableCore], strikes: Sequence[Any]) -> list[Any]:
+    """Simulate one shot on each of several tables at once (``simulate_batch``); every table
+    must use the same table preset. Returns one ``ShotResult`` per table."""
+    from cuelearn.physics import BallState, simulate_batch
+
+    states = [c.game.state for c in cores]
+    ids = states[0].ids
+    batch = BallState(ids, np.stack([s.pos for s in states]), np.stack([s.vel for s in states]),
+                      np.stack([s.spin for s in states]), np.stack([s.motion for s in states]),
+                      np.stack([s.pocket for s in states]))
+    arr = np.stack([s.as_array() for s in strikes])
+    rows = np.array([ids.index(s.ball) if isinstance(s.ball, str) else int(s.ball) for s in strikes])
+    g = cores[0].game
+    out = simulate_batch(g.table, batch, arr, rows, models=g.models, params=g.params, cue=g.cue, validate=False)
+    return [out.result(b) for b in range(len(cores))]
+
+
+def default_renderer() -> Callable[[Any], np.ndarray]:
+    """The render package's top view: BallState -> (128, 256, 3) uint8 BGR."""
+    from cuelearn.render import top_view
+
+    return top_view
+
+
+# ---------------------------------------------------------------- the node
+
+@dataclass
+class _Table:
+    core: TableCore
+    pub_balls: Any = None
+    pub_top_view: Any = None
+    pub_score: Any = None
+    queryables: list = field(default_factory=list)
+    pending: collections.deque = field(default_factory=collections.deque)
+    served: int = 0
+    rejected: int = 0
+
+
+class SimNode:
+    """Tables served on an open Zenoh session.
+
+    >>> with open_session(sim_node_config()) as session, SimNode(session, ["t1"]) as node:
+    ...     node.serve(stop_event)
+
+    ``batch``: simulate the shots of several tables in one ``simulate_batch`` call (default on).
+    """
+
+    def __init__(self, session, table_ids: Sequence[str], *, table: str = DEFAULT_TABLE,
+                 layout: str = DEFAULT_LAYOUT, max_shots: int = DEFAULT_MAX_SHOTS, seed: int | None = None,
+                 renderer: Callable[[Any], np.ndarray] | None = None, batch: bool = True, warm_up: bool = True):
+        import zenoh
+
+        self._zenoh = zenoh
+        self.session = session
+        self.batch = batch
+        renderer = renderer if renderer is not None else default_renderer()
+        ids = C.parse_table_ids(list(table_ids))
+        self.tables: dict[str, _Table] = {}
+        for i, t in enumerate(ids):
+            core_seed = None if seed is None else seed + i
+            self.tables[t] = _Table(TableCore(t, table=table, layout=layout, max_shots=max_shots, seed=core_seed,
+                                              renderer=renderer))
+        if warm_up:
+            self._warm_up(table, layout, max_shots, renderer)
+        self._cv = threading.Condition()
+        self._stop = threading.Event()
+        self._closed = False
+        self._engine: threading.Thread | None = None
+        self._declare()
+
+    # -- set-up
+    def _warm_up(self, table: str, layout: str, max_shots: int, renderer) -> None:
+        """Load the compiled physics and the renderer before the first request (a break and a batch)."""
+        t0 = time.perf_counter()
+        scratch = TableCore("warmup", table=table, layout=layout, max_shots=max_shots, seed=0, renderer=renderer)
+        req = ShotRequest(0.8, np.pi / 2)
+        scratch.play(req)
+        if self.batch and len(self.tables) > 1:
+            a = TableCore("warmup-b", table=table, layout=layout, max_shots=max_shots, seed=1, renderer=renderer)
+            strikes = [scratch.prepare_shot(req), a.prepare_shot(req)]
+            simulate_round([scratch, a], strikes)
+        log.debug("warm-up took %.2f s", time.perf_counter() - t0)
+
+    def _declare(self) -> None:
+        z = self._zenoh
+        s = self.session
+        for t, tab in self.tables.items():
+            opts = dict(congestion_control=z.CongestionControl.BLOCK, reliability=z.Reliability.RELIABLE)
+            tab.pub_balls = s.declare_publisher(C.balls_key(t), encoding=z.Encoding(C.JSON_ENCODING), **opts)
+            tab.pub_top_view = s.declare_publisher(C.top_view_key(t), encoding=z.Encoding(C.TOP_VIEW_ENCODING), **opts)
+            tab.pub_score = s.declare_publisher(C.score_key(t), encoding=z.Encoding(C.JSON_ENCODING), **opts)
+            # the initial reset (seq 0), published before anyone can ask for a shot
+            self._publish(tab, tab.core.reset(ResetRequest(), render=self._wants_image(tab)))
+        for t, tab in self.tables.items():
+            for kind in C.SERVICES:
+                tab.queryables.append(
+                    s.declare_queryable(C.key(t, kind), self._callback(tab, kind), complete=True))
+        self._engine = threading.Thread(target=self._run, name="sim-node-engine", daemon=True)
+        self._engine.start()
+
+    def _callback(self, tab: _Table, kind: str):
+        def on_query(query) -> None:
+            with self._cv:
+                if self._stop.is_set():
+                    self._reply_error(tab, kind, query, "the sim node is shutting down", log_it=False)
+                    return
+                tab.pending.append((kind, query))
+                self._cv.notify()
+        return on_query
+
+    @staticmethod
+    def _wants_image(tab: _Table) -> bool:
+        # Render only when someone listens: publishing to nobody is a no-op anyway.
+        try:
+            return bool(tab.pub_top_view.matching_status)
+        except Exception:  # pragma: no cover - older zenoh without matching status
+            return True
+
+    # -- serving
+    def serve(self, stop: threading.Event | None = None, poll: float = 0.2) -> None:
+        """Block until ``stop`` is set (or the engine dies)."""
+        stop = stop or threading.Event()
+        while not stop.wait(poll):
+            if self._engine is not None and not self._engine.is_alive():
+                raise RuntimeError("the sim node's engine thread stopped")
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                while not self._stop.is_set() and not any(tab.pending for tab in self.tables.values()):
+                    self._cv.wait(0.5)
+                if self._stop.is_set():
+                    return
+                round_ = [(tab,) + tab.pending.popleft() for tab in self.tables.values() if tab.pending]
+            try:
+                self._serve_round(round_)
+            except Exception:  # never let one round kill the node
+                log.error("unexpected failure serving a round:\n%s", traceback.format_exc())
+
+    def _serve_round(self, round_: list[tuple[_Table, str, Any]]) -> None:
+        shots: list[tuple[_Table, Any, ShotRequest, Any]] = []
+        for tab, kind, query in round_:
+            try:
+                payload = query.payload.to_bytes() if query.payload is not None else None
+                if kind == C.RESET:
+                    req = C.decode_reset_request(payload)
+                    self._finish(tab, kind, query, tab.core.reset(req, render=self._wants_image(tab)))
+                else:
+                    req = C.decode_shot_request(payload)
+                    strike = tab.core.prepare_shot(req)
+                    shots.append((tab, query, req, strike))
+            except ContractError as exc:
+                self._reply_error(tab, kind, query, str(exc))
+            except Exception as exc:
+                log.error("table %s: %s request failed:\n%s", tab.core.table_id, kind, traceback.format_exc())
+                self._reply_error(tab, kind, query, f"the sim node failed on this {kind} request ({type(exc).__name__})",
+                                  log_it=False)
+        if not shots:
+            return
+        if len(shots) == 1 or not self.batch:
+            for tab, query, req, _ in shots:
+                try:
+                    frame = tab.core.play(req, render=self._wants_image(tab))
+                except Exception as exc:
+                    log.error("table %s: shot failed:\n%s", tab.core.table_id, traceback.format_exc())
+                    self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
+                                      log_it=False)
+                    continue
+                self._finish(tab, C.SHOT, query, frame)
+            return
+        try:
+            results = simulate_round([s[0].core for s in shots], [s[3] for s in shots])
+        except Exception as exc:
+            log.error("batch of %d shots failed:\n%s", len(shots), traceback.format_exc())
+            for tab, query, _, _ in shots:
+                self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
+                                  log_it=False)
+            return
+        for (tab, query, req, strike), result in zip(shots, results):
+            try:
+                frame = tab.core.apply(strike, result, render=self._wants_image(tab))
+            except Exception as exc:
+                log.error("table %s: scoring a shot failed:\n%s", tab.core.table_id, traceback.format_exc())
+                self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
+                                  log_it=False)
+                continue
+            self._finish(tab, C.SHOT, query, frame)
+
+    def _publish(self, tab: _Table, frame: Frame) -> None:
+        tab.pub_balls.put(C.dumps(frame.balls))
+        if frame.image is not None:
+            tab.pub_top_view.put(frame.image, attachment=C.seq_attachment(frame.seq))
+        if frame.score is not None:
+            tab.pub_score.put(C.dumps(frame.score))
+
+    def _finish(self, tab: _Table, kind: str, query, frame: Frame) -> None:
+        try:
+            self._publish(tab, frame)
+            query.reply(C.key(tab.core.table_id, kind), C.dumps(frame.reply),
+                        encoding=self._zenoh.Encoding(C.JSON_ENCODING))
+            tab.served += 1
+        except Exception:
+            log.warning("table %s: could not publish or reply seq %d:\n%s", tab.core.table_id, frame.seq,
+                        traceback.format_exc())
+        finally:
+            _drop(query)
+
+    def _reply_error(self, tab: _Table, kind: str, query, message: str, log_it: bool = True) -> None:
+        tab.rejected += 1
+        if log_it:
+            log.warning("table %s: rejected %s request: %s", tab.core.table_id, kind, message)
+        try:
+            query.reply_err(C.dumps(C.error_message(message)), encoding=self._zenoh.Encoding(C.JSON_ENCODING))
+        except Exception:
+            log.debug("could not send an error reply:\n%s", traceback.format_exc())
+        finally:
+            _drop(query)
+
+    # -- shutting down
+    def close(self) -> None:
+        """Stop serving: refuse new requests, finish the round in progress, answer what is still
+        queued with an error, undeclare everything. The session itself is closed by its owner."""
+        if self._closed:
+            return
+        self._closed = True
+        with self._cv:
+            self._stop.set()
+            self._cv.notify_all()
+        for tab in self.tables.values():
+            for q in tab.queryables:
+                _undeclare(q)
+        if self._engine is not None:
+            self._engine.join(timeout=30)
+        with self._cv:
+            for tab in self.tables.values():
+                while tab.pending:
+                    kind, query = tab.pending.popleft()
+                    self._reply_error(tab, kind, query, "the sim node is shutting down", log_it=False)
+        for tab in self.tables.values():
+            for p in (tab.pub_balls, tab.pub_top_view, tab.pub_score):
+                _undeclare(p)
+
+    def __enter__(self) -> "SimNode":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def stats(self) -> dict[str, dict[str, int]]:
+        return {t: {"served": tab.served, "rejected": tab.rejected, "seq": tab.core.seq}
+                for t, tab in self.tables.items()}
+
+
+def _drop(query) -> None:
+    try:
+        query.drop()
+    except Exception:
+        pass
+
+
+def _undeclare(entity) -> None:
+    try:
+        entity.undeclare()
+    except Exception:
+        pass
+
+
+def run_sim_node(node_config, table_ids: Sequence[str], stop: threading.Event, *, ready: Callable[[SimNode], None]
+                 | None = None, **game_options) -> dict[str, dict[str, int]]:
+    """Open a session, serve ``table_ids`` until ``stop`` is set, close everything; returns the node's stats."""
+    from .config import open_session
+
+    with open_session(node_config) as session:
+        with SimNode(session, table_ids, **game_options) as node:
+            if ready is not None:
+                ready(node)
+            node.serve(stop)
+            stats = node.stats()
+    return stats
