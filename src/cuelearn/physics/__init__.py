@@ -8,6 +8,10 @@
 '1'
 """
 
+from ._cache import ensure_fresh_cache
+
+ensure_fresh_cache()
+
 from .engine import (BatchResult, Models, ShotResult, Strike, simulate, simulate_batch, validate_state,
                      DEFAULT_MAX_EVENTS, DEFAULT_T_MAX)
 from .events import EventLog

@@ -27,6 +27,11 @@ def _linear_side(ax, ay, bx, by, cx, cy, p1x, p1y, p2x, p2y, lx, ly, l0, side, R
     c2 = side * (lx * ax + ly * ay)
     c1 = side * (lx * bx + ly * by)
     c0 = side * (lx * cx + ly * cy + l0) - R * norm
+    if c0 > 0.0 and T != np.inf:
+        # cheap rejection: the ball cannot travel as far as the line within T
+        reach = math.sqrt(bx * bx + by * by) * T + math.sqrt(ax * ax + ay * ay) * T * T
+        if c0 > reach * norm:
+            return np.inf
     dx = p2x - p1x
     dy = p2y - p1y
     dd = dx * dx + dy * dy
