@@ -75,9 +75,11 @@ def _snapshot(pos, vel, spin, motion, i, row):
 
 
 @njit(cache=True)
-def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_trans, t_pair, t_cush, cush_kind, cush_idx,
+def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair, t_cush, cush_kind, cush_idx,
                   t_pocket, pocket_idx, lin, jaws, pockets, params):
-    """Recompute every cached candidate time that involves ball i."""
+    """Recompute every cached candidate time that involves ball i (whose state
+    is current: ``t_ref[i] == t_now``). Other balls' trajectories are stored
+    relative to their own ``t_ref`` and shifted to ``t_now`` here."""
     n = pos.shape[0]
     R = params[P_R]
     mi = motion[i]
@@ -100,12 +102,17 @@ def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_trans, t_pair, t_cus
             continue
         Tk = t_trans[k] - t_now if _translating(mk) else np.inf
         T = min(Ti, Tk)
+        # ball k's polynomial, re-based from t_ref[k] to t_now
+        d = t_now - t_ref[k]
+        kax, kay = traj[k, 0], traj[k, 1]
+        kbx = traj[k, 2] + 2.0 * kax * d
+        kby = traj[k, 3] + 2.0 * kay * d
+        kcx = traj[k, 4] + (traj[k, 2] + kax * d) * d
+        kcy = traj[k, 5] + (traj[k, 3] + kay * d) * d
         if lo == i:
-            dt = ball_ball_time(ax, ay, bx, by, cx, cy,
-                                traj[k, 0], traj[k, 1], traj[k, 2], traj[k, 3], traj[k, 4], traj[k, 5], R, T)
+            dt = ball_ball_time(ax, ay, bx, by, cx, cy, kax, kay, kbx, kby, kcx, kcy, R, T)
         else:
-            dt = ball_ball_time(traj[k, 0], traj[k, 1], traj[k, 2], traj[k, 3], traj[k, 4], traj[k, 5],
-                                ax, ay, bx, by, cx, cy, R, T)
+            dt = ball_ball_time(kax, kay, kbx, kby, kcx, kcy, ax, ay, bx, by, cx, cy, R, T)
         t_pair[lo, hi] = t_now + dt
     t_cush[i] = np.inf
     t_pocket[i] = np.inf
@@ -202,6 +209,7 @@ def _run(pos, vel, spin, motion, pocket, lin, jaws, pockets, params, bb_model, c
         motion[strike_ball] = SLIDING
 
     traj = np.zeros((n, 6))
+    t_ref = np.zeros(n)  # the time each ball's stored state refers to
     t_trans = np.full(n, np.inf)
     trans_to = np.zeros(n, dtype=np.int64)
     t_pair = np.full((n, n), np.inf)
@@ -218,7 +226,7 @@ def _run(pos, vel, spin, motion, pocket, lin, jaws, pockets, params, bb_model, c
         for c in range(6):
             traj[i, c] = a[c]
     for i in range(n):
-        _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_trans, t_pair, t_cush, cush_kind, cush_idx,
+        _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair, t_cush, cush_kind, cush_idx,
                       t_pocket, pocket_idx, lin, jaws, pockets, params)
 
     t_last = 0.0
@@ -254,18 +262,22 @@ def _run(pos, vel, spin, motion, pocket, lin, jaws, pockets, params, bb_model, c
             break
         if t_ev > t_max or stats[S_EVENTS] >= max_events:
             stats[S_TRUNCATED] = 1
-            if t_ev > t_max:
-                for i in range(n):
-                    mo.evolve(pos, vel, spin, motion[i], i, t_max - t_now, params)
-                t_last = t_max
+            t_end = t_max if t_ev > t_max else t_now
+            for i in range(n):
+                mo.evolve(pos, vel, spin, motion[i], i, t_end - t_ref[i], params)
+                t_ref[i] = t_end
+            t_last = t_end
             break
 
-        dt = t_ev - t_now
-        if dt > 0.0:
-            for i in range(n):
-                mo.evolve(pos, vel, spin, motion[i], i, dt, params)
+        # Balls move on closed-form trajectories: only the ones this event
+        # involves need their state brought up to its time.
         t_now = t_ev
         t_last = t_ev
+        mo.evolve(pos, vel, spin, motion[bi], bi, t_now - t_ref[bi], params)
+        t_ref[bi] = t_now
+        if kind == EV_BALL_BALL:
+            mo.evolve(pos, vel, spin, motion[bj], bj, t_now - t_ref[bj], params)
+            t_ref[bj] = t_now
 
         other = -1
         if kind == EV_TRANSITION:
@@ -341,19 +353,20 @@ def _run(pos, vel, spin, motion, pocket, lin, jaws, pockets, params, bb_model, c
             stats[S_LOGGED] = ne + 1
         stats[S_EVENTS] = ne + 1
 
-        # every ball was evolved to t_now: refresh all trajectories, then the
-        # candidates of the balls this event changed
-        for i in range(n):
-            a = mo.trajectory(pos, vel, spin, motion[i], i, params)
-            for c in range(6):
-                traj[i, c] = a[c]
+        # new trajectories and candidates for the balls this event changed
+        a = mo.trajectory(pos, vel, spin, motion[bi], bi, params)
+        for c in range(6):
+            traj[bi, c] = a[c]
         _refresh_transition(bi, t_now, vel, spin, motion, t_trans, trans_to, params)
         if kind == EV_BALL_BALL:
+            a = mo.trajectory(pos, vel, spin, motion[bj], bj, params)
+            for c in range(6):
+                traj[bj, c] = a[c]
             _refresh_transition(bj, t_now, vel, spin, motion, t_trans, trans_to, params)
-        _refresh_ball(bi, t_now, pos, vel, spin, motion, traj, t_trans, t_pair, t_cush, cush_kind, cush_idx,
+        _refresh_ball(bi, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair, t_cush, cush_kind, cush_idx,
                       t_pocket, pocket_idx, lin, jaws, pockets, params)
         if kind == EV_BALL_BALL:
-            _refresh_ball(bj, t_now, pos, vel, spin, motion, traj, t_trans, t_pair, t_cush, cush_kind,
+            _refresh_ball(bj, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair, t_cush, cush_kind,
                           cush_idx, t_pocket, pocket_idx, lin, jaws, pockets, params)
     return t_last
 
