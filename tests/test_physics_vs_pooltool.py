@@ -63,5 +63,7 @@ def test_first_hit_and_cushion_counts_match_pooltool(comparison):
     close = [r for r in comparison if r["same_pots"] and r["err"] <= TOLERANCE_M]
     first = np.mean([r["ours"]["first_hit"] == r["ref"]["first_hit"] for r in close])
     cushions = np.mean([r["ours"]["cushion_hits"] == r["ref"]["cushion_hits"] for r in close])
+    events = np.mean([r["ours"]["events"] == r["ref"]["events"] for r in close])
     assert first >= 0.99
     assert cushions >= 0.95
+    assert events >= 0.95  # same events (collisions, transitions, pockets), the strike excluded
