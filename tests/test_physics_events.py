@@ -153,3 +153,20 @@ def test_bad_inputs_raise_clear_errors():
         Models(ball_ball="nope")
     with pytest.raises(ValueError, match="NaN"):
         simulate(TABLE, BallState.from_arrays(["a"], [[0.5, 1.0]], vel=[[np.nan, 0.0]]))
+
+
+@pytest.mark.parametrize("name", ["pool-7ft", "pool-9ft", "snooker-12ft"])
+def test_every_table_preset_plays_shots_to_rest(name):
+    table = get_table(name)
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        xy = np.column_stack([rng.uniform(0.1, table.width - 0.1, 3), rng.uniform(0.1, table.length - 0.1, 3)])
+        if np.min(np.linalg.norm(xy[:, None] - xy[None], axis=-1) + np.eye(3)) < 2 * R + 1e-3:
+            continue
+        res = simulate(table, BallState.at_rest(["a", "b", "c"], xy), Strike("a", rng.uniform(1, 6), rng.uniform(0, 360)))
+        assert not res.truncated
+        on = res.state.motion != POCKETED
+        p = res.state.pos[on]
+        near_pocket = np.min(np.linalg.norm(p[:, None] - table.pockets[None, :, :2], axis=-1), axis=1) < 0.15
+        inside = (p[:, 0] > 0) & (p[:, 0] < table.width) & (p[:, 1] > 0) & (p[:, 1] < table.length)
+        assert np.all(inside | near_pocket)
