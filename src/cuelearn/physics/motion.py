@@ -37,6 +37,20 @@ def slip_velocity(vx: float, vy: float, wx: float, wy: float, R: float):
     return vx - R * wy, vy + R * wx
 
 
+@njit(cache=True, inline="always")
+def friction_direction(ux: float, uy: float, vx: float, vy: float):
+    """Unit vector along which cloth friction opposes the motion: the slip
+    direction; with no slip, the velocity direction (pooltool's convention);
+    (0, 0) for a ball that neither slips nor moves."""
+    un = math.sqrt(ux * ux + uy * uy)
+    if un > 0.0:
+        return ux / un, uy / un
+    vn = math.sqrt(vx * vx + vy * vy)
+    if vn > 0.0:
+        return vx / vn, vy / vn
+    return 0.0, 0.0
+
+
 @njit(cache=True)
 def slide_time(vx: float, vy: float, wx: float, wy: float, R: float, u_s: float, g: float) -> float:
     if u_s == 0.0:
@@ -93,15 +107,8 @@ def _slide(pos, vel, spin, i, R, u_s, u_sp, g, t):
         return
     vx, vy = vel[i, 0], vel[i, 1]
     wx, wy = spin[i, 0], spin[i, 1]
-    ux, uy = slip_velocity(vx, vy, wx, wy, R)
-    un = math.sqrt(ux * ux + uy * uy)
-    if un > 0.0:
-        ux /= un
-        uy /= un
-    else:
-        # pooltool's convention: no slip -> friction along the velocity direction
-        vn = math.sqrt(vx * vx + vy * vy)
-        ux, uy = (vx / vn, vy / vn) if vn > 0.0 else (1.0, 0.0)
+    sx, sy = slip_velocity(vx, vy, wx, wy, R)
+    ux, uy = friction_direction(sx, sy, vx, vy)
     k = u_s * g * t
     pos[i, 0] += vx * t - 0.5 * k * t * ux
     pos[i, 1] += vy * t - 0.5 * k * t * uy
@@ -119,8 +126,7 @@ def _roll(pos, vel, spin, i, R, u_r, u_sp, g, t):
     if t == 0.0:
         return
     vx, vy = vel[i, 0], vel[i, 1]
-    vn = math.sqrt(vx * vx + vy * vy)
-    hx, hy = (vx / vn, vy / vn) if vn > 0.0 else (0.0, 0.0)
+    hx, hy = friction_direction(vx, vy, vx, vy)
     k = u_r * g * t
     pos[i, 0] += vx * t - 0.5 * k * t * hx
     pos[i, 1] += vy * t - 0.5 * k * t * hy
@@ -180,18 +186,12 @@ def trajectory(pos, vel, spin, motion: int, i: int, params: np.ndarray):
     vx, vy = vel[i, 0], vel[i, 1]
     g = params[P_G]
     if motion == SLIDING:
-        ux, uy = slip_velocity(vx, vy, spin[i, 0], spin[i, 1], params[P_R])
+        sx, sy = slip_velocity(vx, vy, spin[i, 0], spin[i, 1], params[P_R])
         mu = params[P_U_S]
     else:
-        ux, uy = vx, vy
+        sx, sy = vx, vy
         mu = params[P_U_R]
-    un = math.sqrt(ux * ux + uy * uy)
-    if un > 0.0:
-        ux /= un
-        uy /= un
-    else:
-        vn = math.sqrt(vx * vx + vy * vy)
-        ux, uy = (vx / vn, vy / vn) if vn > 0.0 else (0.0, 0.0)
+    ux, uy = friction_direction(sx, sy, vx, vy)
     k = -0.5 * mu * g
     return k * ux, k * uy, vx, vy, cx, cy
 

@@ -4,12 +4,9 @@ difference of the two centres' trajectories, a quartic in ``tau`` (pooltool's
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 from numba import njit
 
-from ..roots import first_descending_root
+from .ball_cushion import circle_contact_time
 
 
 @njit(cache=True)
@@ -19,27 +16,8 @@ def ball_ball_time(
     R: float, T: float,
 ) -> float:
     """Time offset (s) until the balls touch, within (0, T]; 0 if they are
-    touching (or overlapping) and approaching now; inf if not in the interval."""
-    Ax = ax2 - ax1
-    Ay = ay2 - ay1
-    Bx = bx2 - bx1
-    By = by2 - by1
-    Cx = cx2 - cx1
-    Cy = cy2 - cy1
-    contact = 2.0 * R
-    dist = math.sqrt(Cx * Cx + Cy * Cy)
-    if dist - contact <= 0.0 and (Cx * Bx + Cy * By) < 0.0:
-        return 0.0  # in contact and the gap is closing
-    # Cheap rejection: neither ball can travel far enough within T.
-    if dist > contact and T != np.inf:
-        reach = math.sqrt(Bx * Bx + By * By) * T + math.sqrt(Ax * Ax + Ay * Ay) * T * T
-        if dist - contact > reach:
-            return np.inf
-    c4 = Ax * Ax + Ay * Ay
-    c3 = 2.0 * (Ax * Bx + Ay * By)
-    c2 = Bx * Bx + By * By + 2.0 * (Ax * Cx + Ay * Cy)
-    c1 = 2.0 * (Bx * Cx + By * Cy)
-    c0 = Cx * Cx + Cy * Cy - contact * contact
-    if c0 <= 0.0 and c1 < 0.0:
-        return 0.0
-    return first_descending_root(c4, c3, c2, c1, c0, T)
+    touching (or overlapping) and approaching now; inf if not in the interval.
+
+    In ball 1's frame, ball 2's centre follows the difference polynomial and
+    the contact is that point reaching distance 2R from the origin."""
+    return circle_contact_time(ax2 - ax1, ay2 - ay1, bx2 - bx1, by2 - by1, cx2 - cx1, cy2 - cy1, 0.0, 0.0, 2.0 * R, T)

@@ -72,17 +72,18 @@ def circle_contact_time(ax, ay, bx, by, cx, cy, ox: float, oy: float, radius: fl
     ``radius``; 0 if it is within it and approaching now; else inf."""
     Cx = cx - ox
     Cy = cy - oy
-    c4 = ax * ax + ay * ay
-    c3 = 2.0 * (ax * bx + ay * by)
-    c2 = bx * bx + by * by + 2.0 * (ax * Cx + ay * Cy)
     c1 = 2.0 * (bx * Cx + by * Cy)
     c0 = Cx * Cx + Cy * Cy - radius * radius
     if c0 <= 0.0 and c1 < 0.0:
         return 0.0
+    c4 = ax * ax + ay * ay
     if c0 > 0.0 and T != np.inf:
+        # cheap rejection: the centre cannot travel that far within T
         reach = math.sqrt(bx * bx + by * by) * T + math.sqrt(c4) * T * T
         if math.sqrt(Cx * Cx + Cy * Cy) - radius > reach:
             return np.inf
+    c3 = 2.0 * (ax * bx + ay * by)
+    c2 = bx * bx + by * by + 2.0 * (ax * Cx + ay * Cy)
     return first_descending_root(c4, c3, c2, c1, c0, T)
 
 
