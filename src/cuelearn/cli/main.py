@@ -69,4 +69,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run through the package module, not this __main__ copy, so that the
+    # UserError the subcommands raise is the class main() catches.
+    from cuelearn.cli.main import main as _main
+
+    sys.exit(_main())

@@ -94,7 +94,9 @@ def run(args: argparse.Namespace) -> int:
                              max_shots=args.max_shots, seed=args.seed, batch=not args.no_batch)
     except ConfigError as exc:
         raise UserError(str(exc)) from None
-    for t, s in stats.items():
+    for t, s in stats["tables"].items():
         log.info("table %s: %d requests served, %d rejected, last seq %d", t, s["served"], s["rejected"], s["seq"])
+    if stats["batched_shots"]:
+        log.info("%d shots simulated in batches of several tables", stats["batched_shots"])
     log.info("closed")
     return 0

@@ -39,8 +39,12 @@ class Brain:
     def act(self, balls_messages: Sequence[Mapping[str, Any]]) -> list[Decision]:
         raise NotImplementedError
 
-    def learn(self, decision: Decision, reply: Mapping[str, Any]) -> None:
-        """Called with every shot reply (brains that do not learn ignore it)."""
+    def learn(self, decision: Decision, reply: Mapping[str, Any], game: Any = None) -> None:
+        """Called with every shot reply, and the ``GameRecord`` of the game it belongs to
+        (brains that do not learn ignore it)."""
+
+    def game_over(self, game: Any, cleared: bool) -> None:
+        """Called when a game ends (``cleared``: every red potted)."""
 
     def checkpoint(self, final: bool = False) -> str | None:
         """Write a checkpoint if the brain learns; returns where (or None)."""
@@ -97,7 +101,7 @@ class AgentBrain(Brain):
         return [Decision(ShotRequest(float(p), float(a)), None) for p, a in zip(power, angle)]
 
 
-def make_brain(spec: str, *, table: str = "pool-7ft", rank: float = 0.0, learn: bool = False,
+def make_brain(spec: str, *, table: str | None = None, rank: float | None = None, learn: bool = False,
                seed: int | None = None, out: str | None = None, **options) -> Brain:
     """The brain for ``RUN_OR_WEIGHTS``: ``random``, ``expert`` or a run folder / weights file.
 
@@ -109,11 +113,12 @@ def make_brain(spec: str, *, table: str = "pool-7ft", rank: float = 0.0, learn: 
         from cuelearn.agents import ExpertPlayer, RandomPlayer
         from cuelearn.agents.expert import Expert
 
+        table = table or "pool-7ft"
         if spec == "random":
             return AgentBrain(RandomPlayer(), table, seed)
         from cuelearn.game import DEFAULT_MAX_SPEED
 
-        return AgentBrain(ExpertPlayer(expert=Expert(max_speed=DEFAULT_MAX_SPEED), rank=float(rank)), table, seed)
+        return AgentBrain(ExpertPlayer(expert=Expert(max_speed=DEFAULT_MAX_SPEED), rank=float(rank or 0.0)), table, seed)
     from .network_brain import load_network_brain
 
     return load_network_brain(spec, table=table, rank=rank, learn=learn, seed=seed, out=out, **options)

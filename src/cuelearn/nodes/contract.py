@@ -358,6 +358,23 @@ def shot_reply(score: Mapping[str, Any], balls: Mapping[str, Any]) -> dict[str, 
     return out
 
 
+def encode_balls_list(balls: list[dict[str, Any]]) -> bytes:
+    """The JSON of a ``balls`` list, encoded once per request and spliced into both the balls
+    message and the shot reply (float formatting is most of the encoding time)."""
+    return dumps(balls)  # type: ignore[arg-type]
+
+
+def encode_balls_message(seq: int, balls_json: bytes) -> bytes:
+    """``dumps(balls_message(seq, balls))`` from the list's JSON (``encode_balls_list``)."""
+    return b'{"seq":%d,"balls":%s}' % (int(seq), balls_json)
+
+
+def encode_shot_reply(score: Mapping[str, Any], balls_json: bytes) -> bytes:
+    """``dumps(shot_reply(score, balls))`` from the score message and the balls list's JSON."""
+    head = dumps(score)
+    return head[:-1] + b',"balls":' + balls_json + b"}"
+
+
 def error_message(text: str) -> dict[str, str]:
     return {ERROR_FIELD: str(text)}
 

@@ -12,8 +12,10 @@ How requests run:
   request of every table that has one and simulates the shots of that round together with
   ``physics.simulate_batch`` (parallel over tables, bit-identical to ``simulate``), then
   ``game.apply`` scores each one. One table alone uses ``game.play``.
-* For a request, in this order: ``balls`` and ``top_view`` (same ``seq``), ``score`` (shots
-  only), then the reply. Publishers block rather than drop (``CongestionControl.BLOCK``).
+* For a request, in this order: the reply (the requester is the critical path), then
+  ``balls`` and ``top_view`` (same ``seq``; the view is drawn only while someone subscribes
+  to it) and ``score`` (shots only), before the table's next request. Publishers block
+  rather than drop (``CongestionControl.BLOCK``).
 * A malformed request gets ``{"error": "<sentence>"}`` as an error reply; the node logs it
   and keeps serving. An unexpected failure is answered the same way (and logged in full).
 
@@ -23,6 +25,7 @@ The node wraps ``cuelearn.game`` (never ``env``) and ``cuelearn.render`` for the
 from __future__ import annotations
 
 import collections
+import gc
 import logging
 import threading
 import time
@@ -52,11 +55,35 @@ class Frame:
     seq: int
     balls: dict[str, Any]                 # the balls message
     score: dict[str, Any] | None = None   # the score message (shots only)
-    image: bytes | None = None            # top view payload (None when not rendered)
+    balls_json: bytes = b""               # the balls list's JSON, encoded once
+    render: Callable[[], np.ndarray] | None = None  # draws the top view (None: nobody wants it)
+    _image: bytes | None = None
+
+    def __post_init__(self) -> None:
+        if not self.balls_json:
+            self.balls_json = C.encode_balls_list(self.balls["balls"])
+
+    @property
+    def image(self) -> bytes | None:
+        """The top view payload, drawn on first use (after the reply has gone out)."""
+        if self._image is None and self.render is not None:
+            self._image = C.encode_top_view(self.render())
+        return self._image
 
     @property
     def reply(self) -> dict[str, Any]:
         return C.shot_reply(self.score, self.balls) if self.score is not None else self.balls
+
+    def balls_payload(self) -> bytes:
+        return C.encode_balls_message(self.seq, self.balls_json)
+
+    def score_payload(self) -> bytes:
+        return C.dumps(self.score)
+
+    def reply_payload(self) -> bytes:
+        if self.score is None:
+            return self.balls_payload()
+        return C.encode_shot_reply(self.score, self.balls_json)
 
 
 class TableCore:
@@ -90,8 +117,11 @@ class TableCore:
         self.seq += 1
         balls = self.balls_message(self.seq)
         score = C.score_message(self.seq, **score_fields) if score_fields is not None else None
-        image = C.encode_top_view(self.renderer(self.game.state)) if (render and self.renderer) else None
-        return Frame(self.seq, balls, score, image)
+        draw = None
+        if render and self.renderer is not None:
+            state, renderer = self.game.state, self.renderer
+            draw = lambda: renderer(state)  # noqa: E731
+        return Frame(self.seq, balls, score, render=draw)
 
     # -- requests
     def reset(self, req: ResetRequest = ResetRequest(), render: bool = True) -> Frame:
@@ -142,11 +172,13 @@ def simulate_round(cores: Sequence[TableCore], strikes: Sequence[Any]) -> list[A
     return [out.result(b) for b in range(len(cores))]
 
 
-def default_renderer() -> Callable[[Any], np.ndarray]:
-    """The render package's top view: BallState -> (128, 256, 3) uint8 BGR."""
-    from cuelearn.render import top_view
+def default_renderer(table: str = DEFAULT_TABLE) -> Callable[[Any], np.ndarray]:
+    """The render package's top view of ``table``: BallState -> (128, 256, 3) uint8 BGR
+    (the paper's 256 x 128, the fast exact palette the networks see)."""
+    from cuelearn.render import TopView
 
-    return top_view
+    view = TopView(table, C.TOP_VIEW_WIDTH, C.TOP_VIEW_HEIGHT)
+    return view.render
 
 
 # ---------------------------------------------------------------- the node
@@ -158,6 +190,7 @@ class _Table:
     pub_top_view: Any = None
     pub_score: Any = None
     queryables: list = field(default_factory=list)
+    keys: dict = field(default_factory=dict)
     pending: collections.deque = field(default_factory=collections.deque)
     served: int = 0
     rejected: int = 0
@@ -178,9 +211,10 @@ class SimNode:
         import zenoh
 
         self._zenoh = zenoh
+        self._json = zenoh.Encoding(C.JSON_ENCODING)
         self.session = session
         self.batch = batch
-        renderer = renderer if renderer is not None else default_renderer()
+        renderer = renderer if renderer is not None else default_renderer(table)
         ids = C.parse_table_ids(list(table_ids))
         self.tables: dict[str, _Table] = {}
         for i, t in enumerate(ids):
@@ -189,6 +223,8 @@ class SimNode:
                                               renderer=renderer))
         if warm_up:
             self._warm_up(table, layout, max_shots, renderer)
+        self.rounds = 0          # rounds that simulated at least one shot
+        self.batched_shots = 0   # shots simulated together with other tables' shots
         self._cv = threading.Condition()
         self._stop = threading.Event()
         self._closed = False
@@ -212,7 +248,10 @@ class SimNode:
         z = self._zenoh
         s = self.session
         for t, tab in self.tables.items():
-            opts = dict(congestion_control=z.CongestionControl.BLOCK, reliability=z.Reliability.RELIABLE)
+            # BLOCK: data that must arrive is never dropped. express: sent at once, not held back to
+            # fill a batch (a shot's messages are few and small; latency is what matters).
+            opts = dict(congestion_control=z.CongestionControl.BLOCK, reliability=z.Reliability.RELIABLE,
+                        express=True)
             tab.pub_balls = s.declare_publisher(C.balls_key(t), encoding=z.Encoding(C.JSON_ENCODING), **opts)
             tab.pub_top_view = s.declare_publisher(C.top_view_key(t), encoding=z.Encoding(C.TOP_VIEW_ENCODING), **opts)
             tab.pub_score = s.declare_publisher(C.score_key(t), encoding=z.Encoding(C.JSON_ENCODING), **opts)
@@ -220,6 +259,7 @@ class SimNode:
             self._publish(tab, tab.core.reset(ResetRequest(), render=self._wants_image(tab)))
         for t, tab in self.tables.items():
             for kind in C.SERVICES:
+                tab.keys[kind] = z.KeyExpr(C.key(t, kind))
                 tab.queryables.append(
                     s.declare_queryable(C.key(t, kind), self._callback(tab, kind), complete=True))
         self._engine = threading.Thread(target=self._run, name="sim-node-engine", daemon=True)
@@ -239,9 +279,11 @@ class SimNode:
     def _wants_image(tab: _Table) -> bool:
         # Render only when someone listens: publishing to nobody is a no-op anyway.
         try:
-            return bool(tab.pub_top_view.matching_status)
-        except Exception:  # pragma: no cover - older zenoh without matching status
+            status = tab.pub_top_view.matching_status
+        except Exception:  # pragma: no cover - a zenoh without matching status
             return True
+        # zenoh-python 1.x returns a MatchingStatus object (always truthy) despite its stub's `bool`
+        return bool(getattr(status, "matching", status))
 
     # -- serving
     def serve(self, stop: threading.Event | None = None, poll: float = 0.2) -> None:
@@ -284,6 +326,7 @@ class SimNode:
                                   log_it=False)
         if not shots:
             return
+        self.rounds += 1
         if len(shots) == 1 or not self.batch:
             for tab, query, req, _ in shots:
                 try:
@@ -303,6 +346,7 @@ class SimNode:
                 self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
                                   log_it=False)
             return
+        self.batched_shots += len(shots)
         for (tab, query, req, strike), result in zip(shots, results):
             try:
                 frame = tab.core.apply(strike, result, render=self._wants_image(tab))
@@ -314,30 +358,35 @@ class SimNode:
             self._finish(tab, C.SHOT, query, frame)
 
     def _publish(self, tab: _Table, frame: Frame) -> None:
-        tab.pub_balls.put(C.dumps(frame.balls))
+        tab.pub_balls.put(frame.balls_payload())
         if frame.image is not None:
             tab.pub_top_view.put(frame.image, attachment=C.seq_attachment(frame.seq))
         if frame.score is not None:
-            tab.pub_score.put(C.dumps(frame.score))
+            tab.pub_score.put(frame.score_payload())
 
     def _finish(self, tab: _Table, kind: str, query, frame: Frame) -> None:
+        # The reply goes first: the player waiting on it is the critical path. The topics follow
+        # at once, before this engine takes the table's next request.
         try:
-            self._publish(tab, frame)
-            query.reply(C.key(tab.core.table_id, kind), C.dumps(frame.reply),
-                        encoding=self._zenoh.Encoding(C.JSON_ENCODING))
+            query.reply(tab.keys[kind], frame.reply_payload(), encoding=self._json, express=True)
             tab.served += 1
         except Exception:
-            log.warning("table %s: could not publish or reply seq %d:\n%s", tab.core.table_id, frame.seq,
+            log.warning("table %s: could not reply seq %d:\n%s", tab.core.table_id, frame.seq,
                         traceback.format_exc())
         finally:
             _drop(query)
+        try:
+            self._publish(tab, frame)
+        except Exception:
+            log.warning("table %s: could not publish seq %d:\n%s", tab.core.table_id, frame.seq,
+                        traceback.format_exc())
 
     def _reply_error(self, tab: _Table, kind: str, query, message: str, log_it: bool = True) -> None:
         tab.rejected += 1
         if log_it:
             log.warning("table %s: rejected %s request: %s", tab.core.table_id, kind, message)
         try:
-            query.reply_err(C.dumps(C.error_message(message)), encoding=self._zenoh.Encoding(C.JSON_ENCODING))
+            query.reply_err(C.dumps(C.error_message(message)), encoding=self._json)
         except Exception:
             log.debug("could not send an error reply:\n%s", traceback.format_exc())
         finally:
@@ -373,9 +422,12 @@ class SimNode:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def stats(self) -> dict[str, dict[str, int]]:
-        return {t: {"served": tab.served, "rejected": tab.rejected, "seq": tab.core.seq}
-                for t, tab in self.tables.items()}
+    def stats(self) -> dict[str, Any]:
+        """Requests served and rejected and the last seq per table; rounds with shots and the
+        shots simulated in batches of several tables."""
+        return {"tables": {t: {"served": tab.served, "rejected": tab.rejected, "seq": tab.core.seq}
+                           for t, tab in self.tables.items()},
+                "rounds": self.rounds, "batched_shots": self.batched_shots}
 
 
 def _drop(query) -> None:
@@ -393,12 +445,16 @@ def _undeclare(entity) -> None:
 
 
 def run_sim_node(node_config, table_ids: Sequence[str], stop: threading.Event, *, ready: Callable[[SimNode], None]
-                 | None = None, **game_options) -> dict[str, dict[str, int]]:
+                 | None = None, **game_options) -> dict[str, Any]:
     """Open a session, serve ``table_ids`` until ``stop`` is set, close everything; returns the node's stats."""
     from .config import open_session
 
     with open_session(node_config) as session:
         with SimNode(session, table_ids, **game_options) as node:
+            # Everything loaded so far (numba, numpy, zenoh, the games) lives as long as the
+            # process: keep it out of the collector's way so collections stay short while serving.
+            gc.collect()
+            gc.freeze()
             if ready is not None:
                 ready(node)
             node.serve(stop)

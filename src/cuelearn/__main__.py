@@ -1,0 +1,7 @@
+"""``python -m cuelearn``: the ``cuelearn`` command."""
+
+import sys
+
+from cuelearn.cli.main import main
+
+sys.exit(main())
