@@ -109,6 +109,10 @@ class PoolGame:
             ``numpy.random.Generator``).
         models, params, cue: physics models and parameters (defaults: the
             paper's game uses the physics defaults).
+
+    ``state`` (16 balls in ``BALL_IDS`` order) belongs to the game: read or
+    copy it, but change it only through :meth:`reset`, :meth:`play` and
+    :meth:`apply`, which keep ``shots``, ``total`` and ``game_over`` in step.
     """
 
     def __init__(self, table: Table | str = "pool-7ft", layout="rack", max_shots: int = DEFAULT_MAX_SHOTS,
@@ -154,6 +158,7 @@ class PoolGame:
         self.shots = 0
         self.total = 0.0
         self.last: TurnOutcome | None = None
+        self._over = self.reds_left == 0  # (shots is 0 < max_shots)
         return self.state
 
     @property
@@ -163,8 +168,9 @@ class PoolGame:
 
     @property
     def game_over(self) -> bool:
-        """All reds potted, or ``max_shots`` shots played."""
-        return self.reds_left == 0 or self.shots >= self.max_shots
+        """All reds potted, or ``max_shots`` shots played (kept up to date by
+        ``reset`` and ``apply``, the only ways the game's state changes)."""
+        return self._over
 
     @property
     def white_start(self) -> tuple[float, float]:
@@ -221,7 +227,7 @@ class PoolGame:
         self.state, moved = settle(self.table, after, self.white_start, self.params.R)
         self.shots += 1
         self.total += reward
-        reds_left = self.reds_left
+        reds_left = int(np.count_nonzero(self.state.motion[1:] != POCKETED))
         terminated = reds_left == 0
         truncated = not terminated and self.shots >= self.max_shots
         outcome = TurnOutcome(
@@ -233,8 +239,9 @@ class PoolGame:
             reds_left=reds_left, moved=moved,
         )
         self.last = outcome
+        self._over = outcome.game_over
         return outcome
 
     def _check_not_over(self) -> None:
-        if self.game_over:
+        if self._over:
             raise GameOver("the game is over (all reds potted or the shot limit reached); call reset()")

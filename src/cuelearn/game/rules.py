@@ -25,7 +25,10 @@ After the shot (:func:`settle`), before the next one:
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
+from numba import njit
 
 from ..physics import POCKETED, STATIONARY, BallState, Table
 from .layout import PLACE_GAP, RED_IDS, WHITE, nearest_free_spot
@@ -55,7 +58,50 @@ def score_turn(reds_potted: int, white_potted: bool, hit_red: bool) -> float:
 
 def newly_potted(before: BallState, after: BallState) -> list[int]:
     """Rows of the balls that were on the table in ``before`` and are potted in ``after``."""
-    return [int(k) for k in np.flatnonzero((before.motion != POCKETED) & (after.motion == POCKETED))]
+    # plain lists: numpy on 16 elements costs more than the loop
+    return [k for k, (b, a) in enumerate(zip(before.motion.tolist(), after.motion.tolist()))
+            if a == POCKETED and b != POCKETED]
+
+
+@njit(cache=True)
+def _stop_and_check(pos, vel, spin, motion, R, width, length) -> bool:
+    """Stop the balls on the table in place (zero velocity and spin,
+    STATIONARY); True if all of them lie on the cloth and no two overlap
+    (centres closer than 2R - 1e-9 m, the physics' own tolerance)."""
+    n = pos.shape[0]
+    fine = True
+    for i in range(n):
+        if motion[i] == POCKETED:
+            continue
+        vel[i, 0] = 0.0
+        vel[i, 1] = 0.0
+        spin[i, 0] = 0.0
+        spin[i, 1] = 0.0
+        spin[i, 2] = 0.0
+        motion[i] = STATIONARY
+        x, y = pos[i, 0], pos[i, 1]
+        if not (R <= x <= width - R and R <= y <= length - R):
+            fine = False
+    if fine:
+        lim = (2.0 * R - 1e-9) ** 2
+        for i in range(n):
+            if motion[i] == POCKETED:
+                continue
+            for j in range(i + 1, n):
+                if motion[j] == POCKETED:
+                    continue
+                dx = pos[i, 0] - pos[j, 0]
+                dy = pos[i, 1] - pos[j, 1]
+                if dx * dx + dy * dy < lim:
+                    return False
+    return fine
+
+
+@lru_cache(maxsize=8)
+def _order(ids: tuple[str, ...]) -> tuple[int, list[int]]:
+    """The white's row, and the rows in settling order: reds in id order, then the white."""
+    w = ids.index(WHITE)
+    return w, [ids.index(r) for r in RED_IDS if r in ids] + [w]
 
 
 def _free(table: Table, xy, others: np.ndarray, R: float) -> bool:
@@ -76,15 +122,23 @@ def settle(table: Table, state: BallState, white_start: tuple[float, float], R: 
     included).
     """
     s = state.copy()
+    # stop every ball on the table and check, in one compiled pass, whether any
+    # lies off the cloth or overlaps another (almost never: see the fast path)
+    fine = _stop_and_check(s.pos, s.vel, s.spin, s.motion, R, table.width, table.length)
     on = s.motion != POCKETED
-    s.vel[on] = 0.0
-    s.spin[on] = 0.0
-    s.motion[on] = STATIONARY
     moved: dict[str, tuple[float, float]] = {}
     ids = s.ids
-    w = ids.index(WHITE)
-    settled: list[int] = []
-    order = [ids.index(r) for r in RED_IDS if r in ids] + [w]
+    w, order = _order(ids)
+    # Fast path (almost every shot): all balls on the table lie on the cloth
+    # and none overlap, so only a potted white needs placing. The loop below
+    # would keep every such ball where it is, so skipping it changes nothing.
+    if fine:
+        if on[w]:
+            return s, moved
+        settled = [k for k in order if k != w and on[k]]
+        order = [w]
+    else:
+        settled = []
     for k in order:
         if k == w and s.motion[w] == POCKETED:
             target = white_start

@@ -1,0 +1,157 @@
+"""Tests for cuelearn.render: the top view, grayscale, PNG and animations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from cuelearn.game import Layout, PoolGame, rack_layout
+from cuelearn.physics import BallParams, get_table
+from cuelearn.render import (PALETTE, RED_BGR, WHITE_BGR, EncoderUnavailable, TopView, animate_game, animate_shot,
+                             mp4_available, save_animation, to_gray)
+
+R = BallParams().R
+T7 = get_table("pool-7ft")
+
+
+def test_paper_size_and_dtype():
+    v = TopView("pool-7ft")
+    img = v.render(rack_layout().to_state())
+    assert img.shape == (128, 256, 3) and img.dtype == np.uint8
+    g = v.render_gray(rack_layout().to_state())
+    assert g.shape == (128, 256) and g.dtype == np.uint8
+
+
+def test_balls_where_they_are():
+    """Ball-coloured pixels at each ball's centre, cloth between them, and the
+    orientation: column grows with y, row grows with x."""
+    balls = {"white": (0.3, 0.4), "r1": (0.7, 1.6), "r2": (0.2, 1.2)}
+    st = Layout("pool-7ft", balls).to_state()
+    v = TopView("pool-7ft")
+    img = v.render(st)
+    for bid, xy in balls.items():
+        col, row = v.to_pixels(xy)
+        assert tuple(img[int(row), int(col)]) == (WHITE_BGR if bid == "white" else RED_BGR)
+    # the white is left of r1 (smaller y) and above it (smaller x)
+    cw, rw = v.to_pixels(balls["white"])
+    c1, r1 = v.to_pixels(balls["r1"])
+    assert cw < c1 and rw < r1
+    # pixel counts: each ball is a disc of about pi r^2 pixels
+    area = math.pi * v.r_px ** 2
+    assert abs(np.all(img == WHITE_BGR, axis=-1).sum() - area) < 0.35 * area
+    assert abs(np.all(img == RED_BGR, axis=-1).sum() - 2 * area) < 0.35 * 2 * area
+    # the middle of the table is cloth
+    c, r = v.to_pixels((T7.width / 2, T7.length / 2))
+    assert tuple(img[int(r), int(c)]) == PALETTE["cloth"]
+
+
+def test_background_classes():
+    v = TopView("pool-7ft")
+    img = v.background
+    # pocket centres (inside the image) are black, a point behind the cushion is rail
+    for cx, cy, _r, _d in T7.pockets:
+        c, r = v.to_pixels((cx, cy))
+        if 0 <= r < v.height and 0 <= c < v.width:
+            assert tuple(img[int(r), int(c)]) == PALETTE["pocket"]
+    c, r = v.to_pixels((-0.02, T7.length / 4))  # on the left cushion
+    assert tuple(img[int(r), int(c)]) == PALETTE["cushion"]
+    c, r = v.to_pixels((-0.08, T7.length / 4))  # beyond it, the rail
+    assert tuple(img[int(r), int(c)]) == PALETTE["rail"]
+    classes = {tuple(p) for p in img.reshape(-1, 3)}
+    assert classes == {PALETTE[k] for k in ("cloth", "cushion", "rail", "pocket")}
+
+
+def test_gray_formula():
+    v = TopView("pool-7ft")
+    st = rack_layout().to_state()
+    bgr = v.render(st)
+    g = v.render_gray(st)
+    np.testing.assert_array_equal(g, to_gray(bgr))
+    expect = np.floor(0.3 * bgr[..., 0].astype(float) + 0.7 * bgr[..., 2].astype(float) + 0.5)
+    np.testing.assert_array_equal(g, expect.astype(np.uint8))
+    # every class keeps its own gray level
+    levels = {k: int(to_gray(np.array([[PALETTE[k]]], np.uint8))[0, 0]) for k in PALETTE}
+    assert len(set(levels.values())) == len(levels)
+
+
+def test_potted_balls_not_drawn():
+    game = PoolGame(layout=Layout("pool-7ft", {"white": (0.3, 0.3), "r1": (0.7, 1.5)}))
+    v = TopView("pool-7ft")
+    st = game.state.copy()
+    st.motion[1] = 4
+    assert not np.any(np.all(v.render(st) == RED_BGR, axis=-1))
+
+
+def test_render_into_out_buffer():
+    """render(out=...) reuses a buffer (the fast path the benchmark times; speed
+    itself is measured in bench/bench_env.py, never asserted here)."""
+    v = TopView("pool-7ft")
+    st = rack_layout().to_state()
+    out = np.zeros((128, 256, 3), np.uint8)
+    assert v.render(st, out=out) is out
+    np.testing.assert_array_equal(out, v.render(st))
+    g = np.zeros((128, 256), np.uint8)
+    assert v.render_gray(st, out=g) is g
+
+
+@pytest.mark.parametrize("table", ["pool-9ft", "snooker-12ft"])
+def test_other_tables(table):
+    lay = rack_layout(table)
+    v = TopView(table, 300, 150)
+    img = v.render(lay.to_state())
+    col, row = v.to_pixels(lay.white)
+    assert tuple(img[int(row), int(col)]) == WHITE_BGR
+
+
+def test_png_any_resolution(tmp_path):
+    v = TopView("pool-7ft", 900, 450, antialias=True)
+    p = tmp_path / "t.png"
+    v.save_png(rack_layout().to_state(), p)
+    im = Image.open(p)
+    assert im.size == (900, 450) and im.mode == "RGB"
+    a = np.asarray(im)
+    col, row = v.to_pixels(rack_layout().white)
+    assert tuple(a[int(row), int(col)]) == WHITE_BGR[::-1]
+
+
+def test_animation_gif(tmp_path):
+    game = PoolGame()
+    o = game.play(0.6, math.pi / 2 + 0.02, record=True)
+    p = tmp_path / "shot.gif"
+    n = animate_shot(o, p, width=256, fps=20)
+    im = Image.open(p)
+    assert im.size == (256, 128)
+    # steady frame rate: the shot's duration at 20 fps plus the final hold
+    assert n == math.ceil(o.result.events.duration * 20) + 1 + round(0.5 * 20)
+    assert im.info["duration"] == 50
+    # a game: several shots in one clip
+    outs = [o] + [game.play(0.3, a, record=True) for a in (0.5, 2.0)]
+    p2 = tmp_path / "game.gif"
+    assert animate_game(outs, p2, width=192, fps=10) > n // 2
+
+
+def test_animation_needs_a_log(tmp_path):
+    game = PoolGame()
+    o = game.play(0.3, 1.0)  # record=False
+    with pytest.raises(ValueError, match="record=True"):
+        animate_shot(o, tmp_path / "x.gif")
+
+
+def test_mp4(tmp_path):
+    game = PoolGame()
+    o = game.play(0.3, 1.0, record=True)
+    p = tmp_path / "shot.mp4"
+    if not mp4_available():
+        with pytest.raises(EncoderUnavailable):
+            animate_shot(o, p, width=128)
+        pytest.skip("no MP4 encoder (imageio-ffmpeg or ffmpeg) installed")
+    animate_shot(o, p, width=128)
+    assert p.stat().st_size > 0
+
+
+def test_unknown_animation_format(tmp_path):
+    with pytest.raises(ValueError, match="gif or .mp4"):
+        save_animation([np.zeros((4, 8, 3), np.uint8)], tmp_path / "x.avi")
