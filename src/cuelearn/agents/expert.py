@@ -7,10 +7,22 @@ from its own centre to the point ``C = red - 2R u`` where it touches the red
 (u the unit vector white -> red). The path is *clear* when the disc of
 radius R swept along that segment touches no other ball: every other ball
 on the table has its centre at least 2R (plus ``clearance``) from the
-segment [white, C]. The expert takes the nearest red with a clear path;
-when every path is blocked it takes the nearest red anyway (the white then
+segment [white, C]. The expert takes the first red with a clear path in its
+order, and when every path is blocked the first red anyway (the white then
 meets a red on the way, which scores the same +0.5 in this game, where every
-object ball is red). Ties go to the lower red number.
+object ball is red). The order (``choice``):
+
+* ``"first"`` (default): by number, r1 before r2 ... -- the expert keeps to
+  one red until it is potted or blocked;
+* ``"nearest"``: by distance from the white (ties by number).
+
+Why "first" by default: the expert's shots are training targets, and a
+network learns a rule that keeps to one red far sooner than one that jumps
+to whichever red is nearest. Measured (docs/players.md): the paper's network
+imitating the expert on random 15-red layouts, one sample per step, has a
+median angle error of 16 deg after 20,000 samples with "first" and 65 deg
+(no better than constant output) with "nearest". As players the two are
+close (mean reward per shot 1.5 and 1.7 at rank 5 on random layouts).
 
 Power from distance: the white leaves the cue at v0 = 2 V0 / (1 + m/M)
 (instantaneous-point strike, centre hit), slides with friction u_s g until it
@@ -39,6 +51,7 @@ __all__ = ["Balls", "ExpertShot", "Expert", "balls_from_state", "balls_from_obse
            "N_REDS", "RED_IDS", "swept_disc_clear"]
 
 N_REDS = 15
+CHOICES = ("first", "nearest")
 RED_IDS: tuple[str, ...] = tuple(f"r{i}" for i in range(1, N_REDS + 1))
 
 # pooltool 0.6.0 defaults (cuelearn.physics.params), repeated so this module
@@ -160,11 +173,13 @@ class ExpertShot:
 class Expert:
     """The paper's simple expert (see the module docstring).
 
+    choice: ``"first"`` or ``"nearest"`` (the order reds are tried in).
     max_speed: cue speed at power 1 (m/s, the game's ``max_speed``).
     arrive_speed: white speed wanted at contact (m/s). clearance: extra margin
     (m) beyond 2R for a path to count as clear. min_power: floor on power.
     """
 
+    choice: str = "first"
     max_speed: float = 6.0
     arrive_speed: float = 1.0
     clearance: float = 1e-3
@@ -176,6 +191,10 @@ class Expert:
     u_r: float = _U_R
     g: float = _G
 
+    def __post_init__(self) -> None:
+        if self.choice not in CHOICES:
+            raise ValueError(f"unknown expert choice {self.choice!r}; known: {', '.join(CHOICES)}")
+
     def choose(self, balls: Balls) -> ExpertShot | None:
         """The shot, or None when no red is on the table."""
         idx = np.flatnonzero(balls.on_table)
@@ -186,7 +205,8 @@ class Expert:
         vec = reds - w
         dist = np.hypot(vec[:, 0], vec[:, 1])
         best = None
-        for j in np.lexsort((idx, dist)):  # nearest first, ties by red number
+        order = np.arange(idx.size) if self.choice == "first" else np.lexsort((idx, dist))
+        for j in order:
             if dist[j] <= 1e-12:
                 continue
             u = vec[j] / dist[j]

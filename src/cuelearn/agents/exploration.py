@@ -30,17 +30,29 @@ radians). The shot played is::
 
   i.e. +step*(1 - q) on a success and -step*q on a failure, q =
   ``target_success``. The mean drift is step*(P(success) - q), so c rises
-  while the player, noise included, succeeds more often than q, and falls
-  when it succeeds less. This is the success-rule step-size control of
-  evolution strategies (Rechenberg's 1/5 rule, with q = 1/2 here): the spread
-  settles where a fraction q of the noisy shots succeed; a network that beats
-  q even when played without noise drives c to 1 and plays at its rank. It
-  also gives the paper's escape from oscillations: a player repeating a shot
-  that fails (potting the white from its spot) loses confidence, so its
-  spread widens and the search pivots elsewhere (section 3).
+  while the player, noise included, succeeds more often than q and falls
+  when it succeeds less.
 
-Defaults: step = 0.01 (a run of about 100 more successes than the q-rate
-moves c from 0 to 1 at q = 1/2), q = 0.5, c starts at 0.
+Why this rule: it is the success rule of evolution strategies (Rechenberg's
+1/5 rule: widen the search when fewer than 1/5 of the trials succeed, narrow
+it when more do), with q = 1/5 taken as is, not tuned. It gives what the
+paper describes: a blank network starts with the widest spread and follows
+its own output more as it succeeds ("with time, the neural network becomes
+more confident of its abilities and starts to follow the generated hints");
+a network that beats q even when played without noise drives c to 1 and
+plays at its rank; and a player that keeps repeating a failing shot
+(potting the white from its spot, section 3) loses confidence, so its spread
+widens and the search pivots elsewhere. A rule that tracked the success
+rate itself (c = moving average of s) would never let a player that
+succeeds half the time narrow its spread below half the full range.
+
+Measured consequence (docs/players.md): with q = 1/2 (succeed more often than
+not), a random-level player's c stays near 0, so it plays at the full
+spread and its positive targets are random shots that happened to score;
+with q = 1/5, c first reached 0.99 after 170-770 shots in the runs measured
+and the network's own output is what gets played and refined.
+
+Defaults: step = 0.01, q = 0.2, c starts at 0.
 """
 
 from __future__ import annotations
@@ -78,7 +90,7 @@ class Exploration:
     explore: float = 1.0
     confidence: float = 0.0
     step: float = 0.01
-    target_success: float = 0.5
+    target_success: float = 0.2
     max_speed: float = 6.0
     sigma_p_full: float = SIGMA_P_FULL
     sigma_a_full: float = SIGMA_A_FULL
@@ -95,20 +107,29 @@ class Exploration:
         if self.max_speed <= 0:
             raise ValueError("max_speed must be positive")
 
-    def sigmas(self) -> tuple[float, float]:
-        """(sigma_power, sigma_angle in rad) at the current confidence."""
-        free = self.explore * (1.0 - self.confidence)
+    def sigmas(self, confidence=None):
+        """(sigma_power, sigma_angle in rad) at the current confidence, or at
+        ``confidence`` (a number or an array, one per table)."""
+        c = self.confidence if confidence is None else np.asarray(confidence, dtype=np.float64)
+        free = self.explore * (1.0 - c)
         sp = self.rank * SIGMA_V / self.max_speed + free * self.sigma_p_full
         sa = self.rank * SIGMA_PHI + free * self.sigma_a_full
         return sp, sa
 
-    def sample(self, power, angle, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi)."""
+    def sample(self, power, angle, rng: np.random.Generator, confidence=None) -> tuple[np.ndarray, np.ndarray]:
+        """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi).
+        ``confidence``: per-table confidences (B,) instead of the player's one."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         a = np.asarray(angle, dtype=np.float64).reshape(-1)
-        sp, sa = self.sigmas()
+        sp, sa = self.sigmas(confidence)
         noise = rng.standard_normal((2, p.shape[0]))
         return reflect01(p + sp * noise[0]), np.mod(a + sa * noise[1], 2.0 * math.pi)
+
+    def next_confidence(self, confidence, success):
+        """The confidence rule applied to ``confidence`` (number or array) after
+        shots that succeeded where ``success`` is true."""
+        s = np.asarray(success, dtype=np.float64)
+        return np.clip(np.asarray(confidence, dtype=np.float64) + self.step * (s - self.target_success), 0.0, 1.0)
 
     def update(self, success: bool) -> float:
         """Apply the confidence rule after one shot; returns the new confidence."""

@@ -16,14 +16,18 @@ which is PyTorch's ``SGD(lr=eta, momentum=alpha, dampening=0)`` (its velocity
 Defaults (documented in docs/players.md): ``learning_rate = 0.2`` and
 ``momentum = 0.6``, the low ends of the paper's ranges (eta 0.2-0.8,
 alpha 0.6-1). Per-sample updates with momentum ``alpha`` take an effective
-step ``eta / (1 - alpha)``: 0.5 at the defaults, 4 at (0.8, 0.8), and
-unbounded at alpha = 1. The low ends are the ones for which a CI-sized run
-learned without the weights saturating the sigmoids (see docs/players.md,
-"Choosing the defaults"); any value in the paper's ranges can be set.
+step ``eta / (1 - alpha)``: 0.5 at the defaults, 4 at (0.8, 0.8), unbounded
+at alpha = 1. Imitating a fixed rule, the network learned about as fast
+anywhere in the paper's ranges, so the stable end is the default; any value
+in the ranges can be set.
 
-Weights are initialised from a seed (uniform in +-1/sqrt(fan_in), PyTorch's
-default range, drawn from a private generator so the global torch RNG is
-untouched), so two networks built with the same config and seed are equal.
+Weights: Glorot-uniform (+-sqrt(6 / (fan_in + fan_out))), biases 0, and the
+inputs centred as ``2 x - 1`` (``init="glorot"``, ``center_inputs=True``);
+``init="torch"`` gives PyTorch's nn.Linear default. With PyTorch's default
+and uncentred inputs the network made no progress on an imitation task in
+20,000 samples; with these it did (docs/players.md). Weights are drawn from
+a private generator seeded by ``seed`` (the global torch RNG is untouched),
+so two networks built with the same config are equal.
 
 The input size follows from the observation encoding (75 for ``tuples``,
 48 for ``positions``, 128*256 for ``gray``, 128*256*3 for ``bgr``); image
@@ -44,6 +48,7 @@ __all__ = ["NetworkConfig", "MLP", "Learner", "PAPER_HIDDEN", "DEFAULT_LEARNING_
 PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
 DEFAULT_LEARNING_RATE = 0.2
 DEFAULT_MOMENTUM = 0.6
+INITS = ("glorot", "torch")
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,11 @@ class NetworkConfig:
     learning_rate: eta (the paper varied it in 0.2-0.8).
     momentum: alpha (the paper varied it in 0.6-1).
     seed: weight initialisation seed.
+    init: ``"glorot"`` (uniform in +-sqrt(6 / (fan_in + fan_out)), biases 0;
+        Glorot & Bengio 2010) or ``"torch"`` (PyTorch's nn.Linear default,
+        uniform in +-1/sqrt(fan_in) for weights and biases).
+    center_inputs: feed ``2 x - 1`` instead of ``x`` (inputs in [0, 1] become
+        zero-centred, LeCun et al. 1998, "Efficient BackProp").
     """
 
     input_size: int = 75
@@ -64,6 +74,8 @@ class NetworkConfig:
     learning_rate: float = DEFAULT_LEARNING_RATE
     momentum: float = DEFAULT_MOMENTUM
     seed: int = 0
+    init: str = "glorot"
+    center_inputs: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -74,6 +86,8 @@ class NetworkConfig:
             raise ValueError(f"learning rate must be a positive number, got {self.learning_rate!r}")
         if not (math.isfinite(self.momentum) and 0.0 <= self.momentum <= 1.0):
             raise ValueError(f"momentum must lie in [0, 1], got {self.momentum!r}")
+        if self.init not in INITS:
+            raise ValueError(f"unknown weight initialisation {self.init!r}; known: {', '.join(INITS)}")
 
     @property
     def sizes(self) -> tuple[int, ...]:
@@ -104,17 +118,25 @@ class MLP(nn.Module):
         self.config = config
         sizes = config.sizes
         self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        self.center = bool(config.center_inputs)
         self.reset_parameters(config.seed)
 
     def reset_parameters(self, seed: int) -> None:
         gen = torch.Generator().manual_seed(int(seed))
         with torch.no_grad():
             for layer in self.layers:
-                bound = 1.0 / math.sqrt(layer.in_features)
-                layer.weight.copy_(torch.rand(layer.weight.shape, generator=gen) * 2 * bound - bound)
-                layer.bias.copy_(torch.rand(layer.bias.shape, generator=gen) * 2 * bound - bound)
+                if self.config.init == "glorot":
+                    bound = math.sqrt(6.0 / (layer.in_features + layer.out_features))
+                    layer.weight.copy_(torch.rand(layer.weight.shape, generator=gen) * 2 * bound - bound)
+                    layer.bias.zero_()
+                else:
+                    bound = 1.0 / math.sqrt(layer.in_features)
+                    layer.weight.copy_(torch.rand(layer.weight.shape, generator=gen) * 2 * bound - bound)
+                    layer.bias.copy_(torch.rand(layer.bias.shape, generator=gen) * 2 * bound - bound)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.center:
+            x = 2.0 * x - 1.0
         for layer in self.layers:
             x = torch.sigmoid(layer(x))
         return x

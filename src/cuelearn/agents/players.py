@@ -94,7 +94,9 @@ class NetworkPlayer(Player):
         power, angle = decode_actions(out, self.action_encoding)
         return out, power, angle
 
-    def act(self, obs, balls, rng):
+    def act(self, obs, balls, rng, confidence=None):
+        """Shots drawn about the network's outputs; ``confidence``: one per
+        table (B,) instead of the player's own."""
         _, power, angle = self.mean_shots(obs)
-        p, a = self.exploration.sample(power, angle, rng)
+        p, a = self.exploration.sample(power, angle, rng, confidence)
         return encode_shots(p, a, self.action_encoding)

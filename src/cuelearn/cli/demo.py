@@ -1,0 +1,40 @@
+"""``cuelearn demo`` (``make demo``): train the paper's best configuration,
+evaluate it against the random and expert players, write the report.
+
+    cuelearn demo [--shots 5000] [--out report] [--runs runs/demo]
+
+Trains tuples-in / vector-out, 75-150-100-20-3, negative reinforcement for
+5,000 shots on 16 tables, evaluates it and both baselines on held-out random
+layouts, and writes ``report/REPORT.md`` (demo section) with plots and a GIF
+of one game. A few minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--shots", type=int, default=5000, help="training shots (default 5000)")
+    p.add_argument("--games", type=int, default=32, help="held-out evaluation games per player (default 32)")
+    p.add_argument("--out", default="report", help="report folder (default report)")
+    p.add_argument("--runs", default="runs/demo", help="training run folder (default runs/demo; replaced)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-gif", action="store_true", help="skip the GIF")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def run(args) -> int:
+    import time
+
+    from cuelearn.cli.main import UserError
+
+    from ..experiments.reproduce import run_demo
+
+    if args.shots < 1 or args.games < 1:
+        raise UserError("--shots and --games must be at least 1")
+    t0 = time.perf_counter()
+    path = run_demo(shots=args.shots, out=args.out, runs=args.runs, games=args.games, seed=args.seed,
+                    progress=not args.no_progress, gif=not args.no_gif)
+    print(f"report written: {path} ({time.perf_counter() - t0:.0f} s)")
+    return 0

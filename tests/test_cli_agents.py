@@ -1,0 +1,119 @@
+"""The players' commands: cuelearn train, evaluate, reproduce, demo."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("torch")
+
+from cuelearn.cli.main import main  # noqa: E402
+
+METRIC_KEYS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear")
+
+
+def _err_line(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_commands_import_no_torch_or_matplotlib():
+    code = ("import sys, cuelearn.cli.train, cuelearn.cli.evaluate, cuelearn.cli.reproduce, cuelearn.cli.demo\n"
+            "import cuelearn.cli.main as m; m.build_parser()\n"
+            "bad = [k for k in ('torch', 'matplotlib') if k in sys.modules]\n"
+            "assert not bad, bad\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_evaluate_json_contract(capsys):
+    assert main(["evaluate", "random", "--games", "3", "--seed", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for k in METRIC_KEYS:
+        assert set(out[k]) == {"mean", "ci95"} and len(out[k]["ci95"]) == 2
+        assert out[k]["ci95"][0] <= out[k]["mean"] <= out[k]["ci95"][1]
+    assert out["shots"] > 0 and out["games"] == 3
+    assert main(["evaluate", "expert", "--games", "2", "--layouts", "rack", "--max-shots", "20"]) == 0
+    text = capsys.readouterr().out
+    assert "white_potted_rate" in text and "95% CI" in text
+
+
+@pytest.mark.parametrize("content", [b"", b"not a weights file at all" * 20, b"\x80\x04K\x01."])
+def test_evaluate_bad_file_is_a_one_line_error(tmp_path, capsys, content):
+    p = tmp_path / "w.safetensors"
+    p.write_bytes(content)
+    assert main(["evaluate", str(p), "--games", "1"]) == 2
+    err = _err_line(capsys)
+    assert err.startswith("cuelearn evaluate: error: ") and str(p) in err
+    assert main(["evaluate", str(tmp_path / "missing"), "--games", "1"]) == 2
+    assert "does not exist" in _err_line(capsys)
+
+
+def test_train_then_evaluate_and_user_errors(tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["train", "--method", "negative-neutral", "--shots", "64", "--num-envs", "4", "--out", str(run),
+            "--no-progress", "--json"]
+    assert main(args) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["finished"] and meta["shots"] == 64 and meta["summary"]["shots"] == 64
+    assert main(args) == 2
+    assert "--resume" in _err_line(capsys)
+    assert main(["train", "--resume", "--out", str(tmp_path / "nothing")]) == 2
+    assert "no checkpoint" in _err_line(capsys)
+    assert main(["train", "--out", str(tmp_path / "x"), "--seed", "-1"]) == 2
+    assert "seed" in _err_line(capsys)
+    assert main(["train", "--out", str(tmp_path / "x"), "--momentum", "1.5"]) == 2
+    assert "momentum" in _err_line(capsys)
+    # resume a finished run with a larger total: it continues
+    assert main(["train", "--resume", "--out", str(run), "--shots", "96", "--no-progress", "--json"]) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["shots"] == 96 and meta["resumed"] == 1
+    assert main(["evaluate", str(run), "--games", "2", "--json", "--max-shots", "30"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["settings"]["observation"] == "tuples" and out["games"] == 2
+    with pytest.raises(SystemExit):
+        main(["train", "--out", str(tmp_path / "y"), "--hidden", "0,5"])
+    assert "hidden sizes must be positive" in capsys.readouterr().err
+    assert main(["reproduce", "--only", "table9"]) == 2
+    assert "--only" in _err_line(capsys)
+
+
+def test_ctrl_c_checkpoints_and_resume_finishes(tmp_path):
+    run = tmp_path / "run"
+    cmd = [sys.executable, "-m", "cuelearn.cli.main", "train", "--method", "positive", "--shots", "2400",
+           "--num-envs", "2", "--checkpoint-every", "1000", "--out", str(run), "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        log = run / "shots.csv"
+        if log.exists() and log.stat().st_size > 20_000:  # well into the run, between checkpoints
+            proc.send_signal(signal.SIGINT)
+            break
+        time.sleep(0.01)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "cuelearn train --resume --out" in out
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["interrupted"] and not meta["finished"]
+    assert meta["shots"] % 2 == 0 and meta["shots"] % 1000 != 0  # checkpointed where it stopped
+    rows = sum(1 for _ in open(run / "shots.csv")) - 1
+    assert rows == meta["shots"]  # nothing lost
+    assert main(["train", "--resume", "--out", str(run), "--no-progress"]) == 0
+    assert json.loads((run / "metadata.json").read_text())["shots"] == 2400
+
+
+def test_demo_writes_the_report_with_plots_and_a_gif(tmp_path, capsys):
+    rep = tmp_path / "report"
+    assert main(["demo", "--shots", "64", "--games", "2", "--out", str(rep), "--runs", str(tmp_path / "demo"),
+                 "--no-progress"]) == 0
+    text = (rep / "REPORT.md").read_text()
+    assert "## Demo" in text and "random" in text and "expert" in text and "demo_game.gif" in text
+    for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif"):
+        assert (rep / "figures" / name).stat().st_size > 1000, name
+    assert (rep / "figures" / "demo_game.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")

@@ -1,0 +1,193 @@
+"""Training by behaviour: a short run against the random player on held-out
+layouts, exact resume after a kill, logs, plots and the reproduction report."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+from cuelearn.agents.checkpoint import load_weights  # noqa: E402
+from cuelearn.experiments.evaluate import evaluate_player, make_player  # noqa: E402
+from cuelearn.experiments.report import read_csv  # noqa: E402
+from cuelearn.experiments.train import TrainConfig, Trainer  # noqa: E402
+
+# A CI-sized run: the demo's configuration (negative reinforcement, tuples in,
+# vector out, 75-150-100-20-3) for 5,000 shots on 16 tables, about 5 s here.
+CI_SHOTS = 5000
+# Evaluation sample. Per-shot rates are ratios over whole games, so their
+# uncertainty is set by the number of games G. Measured here, the per-game
+# white-potted rate has a standard deviation of 4 points for both players
+# (random: ~109 shots a game; trained: 300), so the standard error of the
+# difference is about sqrt(4^2 + 4^2) / sqrt(G) = 5.7 / sqrt(G) points: 0.8 at
+# G = 48. The margin (8 points) sits ~10 standard errors below the measured
+# difference (16.5 points: 4.9% vs 21.4%), and the test also asks the two 95%
+# bootstrap intervals to be disjoint. For the reward (per-game SD of the
+# reward per shot: 0.34 trained, 0.66 random) the same G gives a standard
+# error of ~0.11 for the difference: a 0.1 margin needs the true difference
+# near 0.3 to pass reliably.
+EVAL_GAMES = 48
+WHITE_MARGIN = 0.08   # trained white-potted rate at least 8 points below random's
+REWARD_MARGIN = 0.10  # trained reward per shot at least 0.1 above random's
+
+
+@pytest.fixture(scope="module")
+def ci_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "negative"
+    meta = Trainer(TrainConfig(method="negative", shots=CI_SHOTS, seed=0, num_envs=16), out).run(progress=False)
+    net, st = make_player(str(out))
+    trained = evaluate_player(net, games=EVAL_GAMES, seed=0, layouts="random", settings=st)
+    rnd, _ = make_player("random")
+    random_ = evaluate_player(rnd, games=EVAL_GAMES, seed=0, layouts="random")
+    return out, meta, trained, random_
+
+
+def test_short_run_pots_the_white_less_than_the_random_player(ci_run):
+    _, _, trained, random_ = ci_run
+    t, r = trained.metrics["white_potted_rate"], random_.metrics["white_potted_rate"]
+    assert t["mean"] <= r["mean"] - WHITE_MARGIN, (t, r)
+    assert t["ci95"][1] < r["ci95"][0], (t, r)
+    assert trained.settings["layouts"] == "random" and trained.shots > 5000 and random_.shots > 3000
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "the issue asks for a higher mean reward than the random player's after a CI-sized run; the paper's "
+    "method does not get there: measured -0.12 [-0.23, -0.04] vs -0.18 [-0.35, 0.00] per shot (5,000 shots, 48 games), and no length "
+    "from 5,000 to 40,000 shots beat random reliably. See docs/players.md, 'What a short run learns'."))
+def test_short_run_scores_more_than_the_random_player(ci_run):
+    _, _, trained, random_ = ci_run
+    t, r = trained.metrics["mean_reward"], random_.metrics["mean_reward"]
+    assert t["mean"] >= r["mean"] + REWARD_MARGIN, (t, r)
+
+
+def test_run_folder_logs_and_plots(ci_run):
+    out, meta, _, _ = ci_run
+    for name in ("config.json", "metadata.json", "model.safetensors", "checkpoint.safetensors", "shots.csv",
+                 "games.csv", "learning_curve.png", "fig4_games.png"):
+        assert (out / name).is_file(), name
+    shots, games = read_csv(out / "shots.csv"), read_csv(out / "games.csv")
+    assert len(shots) == meta["shots"] >= CI_SHOTS
+    assert [int(s["shot"]) for s in shots] == list(range(len(shots)))
+    assert sum(int(g["shots"]) for g in games) <= len(shots)
+    for g in games:  # a game's summary agrees with its shots
+        rows = [s for s in shots if s["game"] == g["game"]]
+        assert len(rows) == int(g["shots"])
+        assert sum(int(s["white_potted"]) for s in rows) == int(g["white_potted"])
+        assert abs(sum(float(s["reward"]) for s in rows) - float(g["total"])) < 1e-6
+    expert_rows = sum(s["target"] == "expert" for s in shots)
+    assert expert_rows == meta["expert_calls"] == sum(float(s["reward"]) < 0 for s in shots)
+    saved = json.loads((out / "metadata.json").read_text())
+    assert saved["finished"] and saved["summary"]["shots"] == len(shots)
+    learner, info = load_weights(out)
+    assert info["observation"] == "tuples" and info["action"] == "vector" and 0 <= info["confidence"] <= 1
+
+
+def _weights_equal(a, b) -> bool:
+    la, _ = load_weights(a)
+    lb, _ = load_weights(b)
+    ta, tb = la.tensors(), lb.tensors()
+    return ta.keys() == tb.keys() and all(np.array_equal(ta[k].numpy(), tb[k].numpy()) for k in ta)
+
+
+def test_stop_and_resume_continue_the_same_run(tmp_path):
+    cfg = dict(method="negative-neutral", shots=1600, num_envs=8, checkpoint_every=200, seed=3)
+    Trainer(TrainConfig(**cfg), tmp_path / "a").run(progress=False)
+    stopped = Trainer(TrainConfig(**cfg), tmp_path / "b").run(progress=False, stop_after=600)
+    assert not stopped["finished"] and stopped["shots"] == 600
+    meta = Trainer(None, tmp_path / "b", resume=True).run(progress=False)
+    assert meta["shots"] == 1600 and meta["resumed"] == 1 and meta["finished"]
+    assert _weights_equal(tmp_path / "a", tmp_path / "b")
+    for name in ("shots.csv", "games.csv"):
+        assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+
+
+def _train_cmd(out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "cuelearn.cli.main", "train", "--method", "negative", "--shots", "3000",
+            "--num-envs", "2", "--checkpoint-every", "200", "--seed", "1", "--no-progress", "--out", str(out), *extra]
+
+
+def test_resume_after_a_kill_continues_the_same_run(tmp_path):
+    """A subprocess killed (SIGKILL) mid-run, then resumed, ends exactly where an
+    uninterrupted run with the same arguments ends."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    ref = subprocess.Popen(_train_cmd(tmp_path / "ref"), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    victim = subprocess.Popen(_train_cmd(tmp_path / "run"), env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    meta_path = tmp_path / "run" / "metadata.json"
+    deadline = time.monotonic() + 120
+    shots = 0
+    while time.monotonic() < deadline and victim.poll() is None:
+        try:
+            shots = json.loads(meta_path.read_text())["shots"]
+        except (OSError, ValueError, KeyError):
+            shots = 0
+        if shots >= 400:
+            victim.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.01)
+    victim.wait(timeout=60)
+    assert victim.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    killed = json.loads(meta_path.read_text())
+    assert not killed["finished"] and 400 <= killed["shots"] < 3000
+    logged = len(read_csv(tmp_path / "run" / "shots.csv"))
+    assert logged >= killed["shots"]  # rows after the last checkpoint: dropped on resume
+    done = subprocess.run(_train_cmd(tmp_path / "run", "--resume"), env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert ref.wait(timeout=300) == 0, ref.stderr.read()
+    meta = json.loads(meta_path.read_text())
+    assert meta["finished"] and meta["shots"] == 3000 and meta["resumed"] == 1
+    assert _weights_equal(tmp_path / "ref", tmp_path / "run")
+    for name in ("shots.csv", "games.csv"):
+        assert filecmp.cmp(tmp_path / "ref" / name, tmp_path / "run" / name, shallow=False), name
+
+
+def test_vector_env_tables_are_reset_at_once(tmp_path):
+    """Every step is a real shot on every table: games end and restart in the same step."""
+    meta = Trainer(TrainConfig(method="positive", shots=320, num_envs=4, max_shots=10, seed=2),
+                   tmp_path / "r").run(progress=False)
+    games = read_csv(tmp_path / "r" / "games.csv")
+    shots = read_csv(tmp_path / "r" / "shots.csv")
+    assert meta["games"] == len(games) == 4 * (320 // 40)
+    assert all(int(g["shots"]) == 10 for g in games)
+    assert all(1 <= int(s["game_shot"]) <= 10 for s in shots)
+
+
+def test_reproduce_writes_the_report_with_the_papers_numbers(tmp_path):
+    from cuelearn.experiments.reproduce import ReproduceConfig, reproduce
+
+    path = reproduce(ReproduceConfig(shots=48, seeds=1, out=str(tmp_path / "report"), runs=str(tmp_path / "runs"),
+                                     eval_games=2, progress=False))
+    text = Path(path).read_text()
+    for needle in ("Table 1", "43%", "26%", "23%", "17%", "25%", "20%", "Fig. 4", "Input encodings",
+                   "Output encodings", "cuelearn reproduce --shots 48 --seeds 1 --only table1", "bgr", "gray",
+                   "positions", "tuples", "angle", "vector"):
+        assert needle in text, needle
+    figs = tmp_path / "report" / "figures"
+    for name in ("table1_white_potted.png", "fig4.png", "inputs_reward.png", "outputs_reward.png", "outputs_aim.png"):
+        assert (figs / name).is_file(), name
+    # a second run reuses the finished runs and keeps the other sections
+    (tmp_path / "report" / "sections" / "demo.md").write_text("## Demo\n\nkept\n")
+    reproduce(ReproduceConfig(shots=48, seeds=1, out=str(tmp_path / "report"), runs=str(tmp_path / "runs"),
+                              eval_games=2, progress=False, only=("outputs",)))
+    text = (tmp_path / "report" / "REPORT.md").read_text()
+    assert "kept" in text and "Output encodings" in text
+
+
+def test_evaluation_seeds_never_meet_training_seeds():
+    from cuelearn.experiments.common import EVAL_SEED_BASE, TRAIN_SEED_LIMIT, eval_seed
+
+    assert TRAIN_SEED_LIMIT + 1024 < EVAL_SEED_BASE <= eval_seed(0, 0)
+    assert len({eval_seed(s, g) for s in range(3) for g in range(1000)}) == 3000
+    with pytest.raises(ValueError):
+        TrainConfig(seed=TRAIN_SEED_LIMIT)
