@@ -389,3 +389,26 @@ def test_ball_positions_read_from_an_info_dict():
     np.testing.assert_allclose(b.reds[8], (0.7, 1.7))
     with pytest.raises(ValueError, match="balls"):
         balls_from_info({}, T7.width, T7.length)
+
+
+def test_tanh_hidden_layers_keep_outputs_in_the_unit_interval_and_learn_faster_on_imitation():
+    import torch
+
+    from cuelearn.agents.network import Learner, NetworkConfig
+
+    with pytest.raises(ValueError, match="unknown activation"):
+        NetworkConfig(activation="relu6")
+    # the same tiny imitation task (output = a fixed nonlinear function of the input)
+    rng = np.random.default_rng(0)
+    X = rng.random((1500, 4)).astype(np.float32)
+    Y = np.column_stack([X[:, 0], 0.5 + 0.4 * np.sin(3 * X[:, 1] - X[:, 2]), X[:, 3] ** 2]).astype(np.float32)
+    errs = {}
+    for act, lr in (("sigmoid", 0.2), ("tanh", 0.05)):
+        cfg = NetworkConfig(input_size=4, hidden=(32, 16), output_size=3, learning_rate=lr, activation=act, seed=1)
+        learner = Learner(cfg)
+        for i in range(len(X)):
+            learner.step(X[i:i + 1], Y[i:i + 1])
+        out = learner.predict(X[:200])
+        assert np.all((out > 0) & (out < 1))
+        errs[act] = float(np.mean((out - Y[:200]) ** 2))
+    assert errs["tanh"] < errs["sigmoid"]

@@ -43,12 +43,16 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["NetworkConfig", "MLP", "Learner", "PAPER_HIDDEN", "DEFAULT_LEARNING_RATE", "DEFAULT_MOMENTUM"]
+__all__ = ["NetworkConfig", "MLP", "Learner", "PAPER_HIDDEN", "DEFAULT_LEARNING_RATE", "DEFAULT_MOMENTUM", "ACTIVATIONS"]
 
 PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
 DEFAULT_LEARNING_RATE = 0.2
 DEFAULT_MOMENTUM = 0.6
 INITS = ("glorot", "torch")
+# Hidden-layer activations: the paper's logistic sigmoid, or tanh (LeCun et al.
+# 1998, "Efficient BackProp": zero-centred units keep the gradient alive
+# through several layers). The output layer is a sigmoid either way.
+ACTIVATIONS = ("sigmoid", "tanh")
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,11 @@ class NetworkConfig:
         uniform in +-1/sqrt(fan_in) for weights and biases).
     center_inputs: feed ``2 x - 1`` instead of ``x`` (inputs in [0, 1] become
         zero-centred, LeCun et al. 1998, "Efficient BackProp").
+    activation: hidden-layer activation, ``"sigmoid"`` (the paper) or
+        ``"tanh"``. Imitating the expert from 5,000 one-sample SGD steps, the
+        paper's sigmoid network reaches a median aiming error of 75 degrees
+        (no better than a constant), the tanh network 10 degrees
+        (docs/players.md); the output layer stays a sigmoid.
     """
 
     input_size: int = 75
@@ -76,6 +85,7 @@ class NetworkConfig:
     seed: int = 0
     init: str = "glorot"
     center_inputs: bool = True
+    activation: str = "sigmoid"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -86,6 +96,8 @@ class NetworkConfig:
             raise ValueError(f"learning rate must be a positive number, got {self.learning_rate!r}")
         if not (math.isfinite(self.momentum) and 0.0 <= self.momentum <= 1.0):
             raise ValueError(f"momentum must lie in [0, 1], got {self.momentum!r}")
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"unknown activation {self.activation!r}; known: {', '.join(ACTIVATIONS)}")
         if self.init not in INITS:
             raise ValueError(f"unknown weight initialisation {self.init!r}; known: {', '.join(INITS)}")
 
@@ -111,7 +123,8 @@ class NetworkConfig:
 
 
 class MLP(nn.Module):
-    """Fully connected feed-forward network with a sigmoid after every layer."""
+    """Fully connected feed-forward network: the configured activation after
+    every hidden layer, a sigmoid after the output layer."""
 
     def __init__(self, config: NetworkConfig):
         super().__init__()
@@ -119,6 +132,7 @@ class MLP(nn.Module):
         sizes = config.sizes
         self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
         self.center = bool(config.center_inputs)
+        self.hidden_activation = torch.tanh if config.activation == "tanh" else torch.sigmoid
         self.reset_parameters(config.seed)
 
     def reset_parameters(self, seed: int) -> None:
@@ -137,9 +151,9 @@ class MLP(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.center:
             x = 2.0 * x - 1.0
-        for layer in self.layers:
-            x = torch.sigmoid(layer(x))
-        return x
+        for layer in self.layers[:-1]:
+            x = self.hidden_activation(layer(x))
+        return torch.sigmoid(self.layers[-1](x))
 
 
 def as_input(obs: np.ndarray, input_size: int) -> torch.Tensor:

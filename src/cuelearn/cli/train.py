@@ -43,6 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hidden", type=_hidden, default=(150, 100, 20), help="hidden layer sizes (default 150,100,20)")
     p.add_argument("--learning-rate", type=float, default=0.2, help="eta (paper: 0.2-0.8; default 0.2)")
     p.add_argument("--momentum", type=float, default=0.6, help="alpha (paper: 0.6-1; default 0.6)")
+    p.add_argument("--activation", choices=("sigmoid", "tanh"), default="sigmoid",
+                   help="hidden-layer activation: the paper's sigmoid (default) or tanh")
     p.add_argument("--rank", type=float, default=0.0, help="skill spread in tournament-noise units (default 0)")
     p.add_argument("--target-success", type=float, default=0.2,
                    help="success rate at which confidence stops growing (default 0.2)")
@@ -71,7 +73,8 @@ def run(args) -> int:
             cfg = TrainConfig(method=args.method, shots=5000 if args.shots is None else args.shots, seed=args.seed, num_envs=args.num_envs,
                               observation=args.observation, action=args.action, layout=args.layout,
                               table=args.table, max_shots=args.max_shots, hidden=args.hidden,
-                              learning_rate=args.learning_rate, momentum=args.momentum, rank=args.rank,
+                              learning_rate=args.learning_rate, momentum=args.momentum, activation=args.activation,
+                              rank=args.rank,
                               target_success=args.target_success, replay_size=args.replay,
                               replay_steps=args.replay_steps, checkpoint_every=args.checkpoint_every)
             trainer = Trainer(cfg, out)

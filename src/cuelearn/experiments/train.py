@@ -95,6 +95,7 @@ class TrainConfig:
     momentum: float = 0.6
     init: str = "glorot"
     center_inputs: bool = True
+    activation: str = "sigmoid"
     rank: float = 0.0
     confidence_step: float = 0.01
     target_success: float = 0.2
@@ -141,7 +142,7 @@ class TrainConfig:
 
         return NetworkConfig(input_size=input_size, hidden=self.hidden, output_size=output_size,
                              learning_rate=self.learning_rate, momentum=self.momentum, seed=self.seed,
-                             init=self.init, center_inputs=self.center_inputs)
+                             init=self.init, center_inputs=self.center_inputs, activation=self.activation)
 
     def player_info(self) -> dict:
         """What a weights file needs besides the network to play as trained."""
