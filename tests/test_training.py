@@ -60,8 +60,8 @@ def test_short_run_pots_the_white_less_than_the_random_player(ci_run):
     assert trained.settings["layouts"] == "random" and trained.shots > 5000 and random_.shots > 3000
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "the issue asks for a higher mean reward than the random player's after a CI-sized run; the paper's "
+@pytest.mark.xfail(strict=True, reason=(
+    "known shortfall, strict so that a fix shows up: the issue asks for a higher mean reward than the random player's after a CI-sized run; the paper's "
     "method does not get there: measured -0.12 [-0.23, -0.04] vs -0.18 [-0.35, 0.00] per shot (5,000 shots, 48 games), and no length "
     "from 5,000 to 40,000 shots beat random reliably. See docs/players.md, 'What a short run learns'."))
 def test_short_run_scores_more_than_the_random_player(ci_run):
