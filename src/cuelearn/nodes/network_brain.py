@@ -86,16 +86,19 @@ class NetworkBrain(Brain):
         self.arrive_speed = float(self.info.get("arrive_speed", rc.get("arrive_speed", 1.0)))
         # the confidence the run reached: training goes on from it, playing uses its spread
         conf = float(self.info.get("confidence", 0.0 if learn else 1.0))
+        defaults = Exploration()  # the training defaults, for runs that do not record their own
         self.exploration = Exploration(rank=self.rank, explore=1.0, confidence=min(1.0, max(0.0, conf)),
-                                       step=float(rc.get("confidence_step", 0.01)),
-                                       target_success=float(rc.get("target_success", 0.5)),
+                                       step=float(rc.get("confidence_step", defaults.step)),
+                                       target_success=float(rc.get("target_success", defaults.target_success)),
                                        max_speed=self.max_speed)
+        self.expert_choice = str(self.info.get("expert_choice", rc.get("expert_choice", "first")))
         self.rng = np.random.default_rng(seed)
         self.run_config = rc
         self.reinforcement = None
         if self.learning:
             self.reinforcement = Reinforcement(
-                learner, self.method, expert=Expert(max_speed=self.max_speed, arrive_speed=self.arrive_speed),
+                learner, self.method, expert=Expert(max_speed=self.max_speed, arrive_speed=self.arrive_speed,
+                                                     choice=self.expert_choice),
                 action_encoding=self.action_encoding, replay_size=int(rc.get("replay_size", 0)),
                 replay_steps=int(rc.get("replay_steps", 1)),
                 rng=np.random.default_rng(None if seed is None else [int(seed), 0xEE]))
