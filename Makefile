@@ -13,6 +13,9 @@ $(STAMP): pyproject.toml
 	# torch first, pinned: it takes the CPU build; an unpinned torch pulls a CUDA build.
 	$(PIP) install -q torch==2.13.0
 	$(PIP) install -q -e ".[test]"
+	# setuptools' editable wheels carry no data files: put the Gymnasium
+	# registration hook (see src/cuelearn/_gymnasium_plugin.py) in place by hand
+	$(PY) -c "import shutil, sysconfig; shutil.copy('src/cuelearn-gymnasium.pth', sysconfig.get_path('purelib'))"
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -295,12 +295,14 @@ def test_entry_point_names_register_envs():
     assert spec.vector_entry_point == "cuelearn.env.vector_env:PoolVectorEnv"
 
 
-def test_make_in_a_fresh_interpreter():
-    """Gymnasium imports the registering module itself: no import of cuelearn first."""
+@pytest.mark.parametrize("env_id", ["cuelearn/Pool-v0", "cuelearn.env:cuelearn/Pool-v0"])
+def test_make_in_a_fresh_interpreter(env_id):
+    """No import of cuelearn first: the installed .pth hook registers the env
+    when gymnasium is imported (only the tiny hook module is loaded before)."""
     code = (
         "import sys, gymnasium as gym\n"
-        "assert 'cuelearn' not in sys.modules\n"
-        "env = gym.make('cuelearn.env:cuelearn/Pool-v0', observation='positions')\n"
+        "assert 'cuelearn.env' not in sys.modules and 'cuelearn.physics' not in sys.modules\n"
+        f"env = gym.make({env_id!r}, observation='positions')\n"
         "obs, _ = env.reset(seed=0)\n"
         "vec = gym.make_vec('cuelearn/Pool-v0', num_envs=2, vectorization_mode='vector_entry_point')\n"
         "print(obs.shape, type(vec).__name__)\n"

@@ -6,28 +6,16 @@ registry (the env classes load when an env is made), is idempotent, and is
 the function pyproject's ``gymnasium.envs`` entry point names.
 
 Gymnasium 1.x no longer reads that entry-point group on import (its plugin
-loader was removed in 1.0), so the environment is registered when
-``cuelearn.env`` is imported, which also makes the module-prefixed id work
-in a fresh interpreter with no import of cuelearn first::
-
-    gymnasium.make("cuelearn.env:cuelearn/Pool-v0")
+loader was removed in 1.0). The install therefore also places a small
+``.pth`` hook (``cuelearn._gymnasium_plugin``) that registers the
+environment as soon as Gymnasium is imported, so
+``gymnasium.make("cuelearn/Pool-v0")`` works in a fresh interpreter with no
+import of cuelearn first; importing ``cuelearn.env`` registers it too, and
+the module-prefixed id ``"cuelearn.env:cuelearn/Pool-v0"`` works anywhere.
 """
 
 from __future__ import annotations
 
-ENV_ID = "cuelearn/Pool-v0"
+from .._gymnasium_plugin import ENV_ID, register_envs
 
 __all__ = ["ENV_ID", "register_envs"]
-
-
-def register_envs() -> None:
-    """Register ``cuelearn/Pool-v0`` (once)."""
-    from gymnasium.envs.registration import register, registry
-
-    if ENV_ID in registry:
-        return
-    register(
-        id=ENV_ID,
-        entry_point="cuelearn.env.pool_env:PoolEnv",
-        vector_entry_point="cuelearn.env.vector_env:PoolVectorEnv",
-    )
