@@ -74,6 +74,20 @@ def _snapshot(pos, vel, spin, motion, i, row):
     row[7] = motion[i]
 
 
+@njit(cache=True, inline="always")
+def _reach(ax, ay, bx, by, m, T):
+    """Upper bound (m) on how far a ball's centre moves within T seconds of its
+    current trajectory. Rolling is straight and decelerating (|b|T - |a|T^2
+    exactly); a sliding path may curve and even speed up (|b|T + |a|T^2)."""
+    if not _translating(m):
+        return 0.0
+    if T == np.inf:
+        return np.inf
+    b = np.sqrt(bx * bx + by * by) * T
+    a = np.sqrt(ax * ax + ay * ay) * T * T
+    return b - a if m == ROLLING else b + a
+
+
 @njit(cache=True)
 def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair, t_cush, cush_kind, cush_idx,
                   t_pocket, pocket_idx, lin, jaws, pockets, params):
@@ -109,6 +123,11 @@ def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair
         kby = traj[k, 3] + 2.0 * kay * d
         kcx = traj[k, 4] + (traj[k, 2] + kax * d) * d
         kcy = traj[k, 5] + (traj[k, 3] + kay * d) * d
+        # cheap rejection: together they cannot close the gap within T
+        gap = np.sqrt((kcx - cx) ** 2 + (kcy - cy) ** 2) - 2.0 * R
+        if gap > 0.0 and gap > _reach(ax, ay, bx, by, mi, T) + _reach(kax, kay, kbx, kby, mk, T):
+            t_pair[lo, hi] = np.inf
+            continue
         if lo == i:
             dt = ball_ball_time(ax, ay, bx, by, cx, cy, kax, kay, kbx, kby, kcx, kcy, R, T)
         else:
@@ -118,27 +137,45 @@ def _refresh_ball(i, t_now, pos, vel, spin, motion, traj, t_ref, t_trans, t_pair
     t_pocket[i] = np.inf
     if not _translating(mi):
         return
-    best = np.inf
+    # Only the earliest cushion (and pocket) contact is kept, so each search
+    # is bounded by the best found so far, and by how far the ball can go.
+    best = Ti
+    reach = _reach(ax, ay, bx, by, mi, Ti)
+    found = False
     for s in range(lin.shape[0]):
-        dt = linear_cushion_time(ax, ay, bx, by, cx, cy, lin[s], R, Ti)
-        if dt < best:
+        seg = lin[s]
+        ln = np.sqrt(seg[4] * seg[4] + seg[5] * seg[5])
+        if abs(seg[4] * cx + seg[5] * cy + seg[6]) / ln - R > reach:
+            continue
+        dt = linear_cushion_time(ax, ay, bx, by, cx, cy, seg, R, best)
+        if dt < best or (dt == best and not found):
             best = dt
+            found = True
             cush_kind[i] = EV_CUSHION
             cush_idx[i] = s
     for s in range(jaws.shape[0]):
-        dt = jaw_time(ax, ay, bx, by, cx, cy, jaws[s], R, Ti)
-        if dt < best:
+        jaw = jaws[s]
+        if np.sqrt((cx - jaw[0]) ** 2 + (cy - jaw[1]) ** 2) - R - jaw[2] > reach:
+            continue
+        dt = jaw_time(ax, ay, bx, by, cx, cy, jaw, R, best)
+        if dt < best or (dt == best and not found):
             best = dt
+            found = True
             cush_kind[i] = EV_JAW
             cush_idx[i] = s
-    t_cush[i] = t_now + best
-    best = np.inf
+    t_cush[i] = t_now + best if found else np.inf
+    best = Ti
+    found = False
     for p in range(pockets.shape[0]):
-        dt = pocket_time(ax, ay, bx, by, cx, cy, pockets[p], Ti)
-        if dt < best:
+        pk = pockets[p]
+        if np.sqrt((cx - pk[0]) ** 2 + (cy - pk[1]) ** 2) - pk[2] > reach:
+            continue
+        dt = pocket_time(ax, ay, bx, by, cx, cy, pk, best)
+        if dt < best or (dt == best and not found):
             best = dt
+            found = True
             pocket_idx[i] = p
-    t_pocket[i] = t_now + best
+    t_pocket[i] = t_now + best if found else np.inf
 
 
 @njit(cache=True)
