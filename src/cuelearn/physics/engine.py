@@ -37,16 +37,9 @@ from .resolve import strike as strike_model
 from .resolve.ball_ball import frictional_inelastic, frictionless_elastic
 from .resolve.cushion import han_2005
 from .state import POCKETED, ROLLING, SLIDING, SPINNING, STATIONARY, BallState
+from .events import EV_BALL_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_TRANSITION, EventLog
 from .table import Table, get_table
 
-# Event kinds in the log.
-EV_TRANSITION = 1   # other = motion state after
-EV_BALL_BALL = 2    # other = the other ball
-EV_CUSHION = 3      # other = straight cushion segment index
-EV_JAW = 4          # other = rounded cushion (jaw) index
-EV_POCKET = 5       # other = pocket index
-EVENT_NAMES = {EV_TRANSITION: "transition", EV_BALL_BALL: "ball-ball", EV_CUSHION: "cushion",
-               EV_JAW: "jaw", EV_POCKET: "pocket"}
 
 # Layout of the per-table integer statistics.
 S_EVENTS, S_FIRST_HIT, S_CUSHION_HITS, S_TRUNCATED, S_LOGGED = range(5)
@@ -575,7 +568,6 @@ def simulate(table: Table | str, state: BallState, strike: Strike | None = None,
     hits = np.zeros(s.n, dtype=np.int64)
     initial = None
     if record:
-        from .events import EventLog
         # the state right after the strike is where the log starts
         initial = s.copy()
         if strike_ball >= 0 and strike_arr[0] > 0:

@@ -19,7 +19,14 @@ from . import motion as mo
 from .state import MOTION_NAMES, BallState
 from .table import Table
 
-EVENT_NAMES = {1: "transition", 2: "ball-ball", 3: "cushion", 4: "jaw", 5: "pocket"}
+# Event kinds in the log (the engine writes them, the log reads them).
+EV_TRANSITION = 1   # other = motion state after
+EV_BALL_BALL = 2    # other = the other ball
+EV_CUSHION = 3      # other = straight cushion segment index
+EV_JAW = 4          # other = rounded cushion (jaw) index
+EV_POCKET = 5       # other = pocket index
+EVENT_NAMES = {EV_TRANSITION: "transition", EV_BALL_BALL: "ball-ball", EV_CUSHION: "cushion",
+               EV_JAW: "jaw", EV_POCKET: "pocket"}
 
 
 @njit(cache=True)
@@ -34,7 +41,7 @@ def _state_at(t, pos0, vel0, spin0, motion0, log_time, log_kind, log_ball, log_o
         if log_time[e] > t:
             break
         for side in range(2):
-            if side == 1 and log_kind[e] != 2:
+            if side == 1 and log_kind[e] != EV_BALL_BALL:
                 break
             i = log_ball[e] if side == 0 else log_other[e]
             row = log_state[e, side]
@@ -81,7 +88,7 @@ class EventLog:
         for e in range(len(self)):
             if self.time[e] > t:
                 break
-            if self.kind[e] == 5:
+            if self.kind[e] == EV_POCKET:
                 pocket[self.ball[e]] = self.other[e]
         return BallState(s.ids, pos, vel, spin, motion, pocket)
 
@@ -97,13 +104,13 @@ class EventLog:
             k = int(self.kind[e])
             rec = {"time": float(self.time[e]), "kind": EVENT_NAMES[k], "ball": ids[int(self.ball[e])]}
             o = int(self.other[e])
-            if k == 1:
+            if k == EV_TRANSITION:
                 rec["to"] = MOTION_NAMES[o]
-            elif k == 2:
+            elif k == EV_BALL_BALL:
                 rec["other"] = ids[o]
-            elif k == 3:
+            elif k == EV_CUSHION:
                 rec["cushion"] = self.table.linear_ids[o]
-            elif k == 4:
+            elif k == EV_JAW:
                 rec["jaw"] = self.table.circular_ids[o]
             else:
                 rec["pocket"] = self.table.pocket_ids[o]
