@@ -333,8 +333,7 @@ class SimNode:
                     frame = tab.core.play(req, render=self._wants_image(tab))
                 except Exception as exc:
                     log.error("table %s: shot failed:\n%s", tab.core.table_id, traceback.format_exc())
-                    self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
-                                      log_it=False)
+                    self._fail_shot(tab, query, exc)
                     continue
                 self._finish(tab, C.SHOT, query, frame)
             return
@@ -343,8 +342,7 @@ class SimNode:
         except Exception as exc:
             log.error("batch of %d shots failed:\n%s", len(shots), traceback.format_exc())
             for tab, query, _, _ in shots:
-                self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
-                                  log_it=False)
+                self._fail_shot(tab, query, exc)
             return
         self.batched_shots += len(shots)
         for (tab, query, req, strike), result in zip(shots, results):
@@ -352,10 +350,14 @@ class SimNode:
                 frame = tab.core.apply(strike, result, render=self._wants_image(tab))
             except Exception as exc:
                 log.error("table %s: scoring a shot failed:\n%s", tab.core.table_id, traceback.format_exc())
-                self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
-                                  log_it=False)
+                self._fail_shot(tab, query, exc)
                 continue
             self._finish(tab, C.SHOT, query, frame)
+
+    def _fail_shot(self, tab: _Table, query, exc: Exception) -> None:
+        """Error reply for a shot the node itself failed on (already logged)."""
+        self._reply_error(tab, C.SHOT, query, f"the sim node failed on this shot ({type(exc).__name__})",
+                          log_it=False)
 
     def _publish(self, tab: _Table, frame: Frame) -> None:
         tab.pub_balls.put(frame.balls_payload())
