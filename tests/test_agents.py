@@ -172,6 +172,15 @@ def test_expert_prefers_a_clear_path():
     assert game.play(shot.power, shot.angle).first_hit == "r3"
 
 
+def test_expert_without_the_clear_path_preference_keeps_to_its_red():
+    lay = Layout("pool-7ft", {"white": (0.5, 0.5), "r1": (0.5, 1.6), "r2": (0.51, 1.0), "r3": (0.2, 0.9)})
+    shot = Expert(choice="first", prefer_clear=False).choose(balls_from_state(lay.to_state(), T7))
+    assert shot.target_id == "r1" and not shot.clear  # blocked by r2, taken all the same
+    game = PoolGame("pool-7ft", layout=lay)
+    outcome = game.play(shot.power, shot.angle)
+    assert outcome.first_hit == "r2" and outcome.reward == 0.5  # the red in the way: +0.5 all the same
+
+
 def test_swept_disc_check():
     start, end = np.array([0.0, 0.0]), np.array([1.0, 0.0])
     d = 2 * R
@@ -223,9 +232,14 @@ class _FakeLearner:
     def __init__(self):
         self.config = NetworkConfig()
         self.targets = []
+        self.batches = []
+        self.obs = []
 
     def step(self, obs, target):
-        self.targets.append(np.asarray(target, dtype=float).reshape(-1).tolist())
+        t = np.asarray(target, dtype=float)
+        self.batches.append(t.reshape(-1, t.shape[-1]).tolist())
+        self.obs.append(np.asarray(obs, dtype=float).reshape(len(self.batches[-1]), -1))
+        self.targets.extend(self.batches[-1])
         return 0.0
 
 
@@ -268,6 +282,83 @@ def test_replay_of_positive_shots():
     assert len(learner.targets) == 6 + 2 * 5  # replay starts once 2 positives are stored
     replayed = {round(t[0], 5) for t in learner.targets[2:]}
     assert replayed <= {round(k / 10, 5) for k in range(6)}
+
+
+def test_replay_of_every_target_in_minibatches():
+    learner = _FakeLearner()
+    rl = Reinforcement(learner, "negative-neutral", expert=_SpyExpert(), replay_size=8, replay_steps=1,
+                       replay_targets="all", replay_batch=3, rng=np.random.default_rng(0))
+    balls = Balls(np.array([0.5, 0.5]), np.full((15, 2), 0.3), np.ones(15, bool), T7.width, T7.length)
+    for k, r in enumerate([0.5, 0.0, -8.0, 10.0]):
+        rl.learn(np.full(75, k / 10), np.array([k / 10, 0.5, 0.5]), r, balls)
+    assert rl.replay_count == 4  # the expert's targets are kept too
+    assert len(learner.batches) == 4 + 3  # one online step per shot, one replay step from the 2nd on
+    assert [len(b) for b in learner.batches] == [1, 1, 3, 1, 3, 1, 3]
+    stored = {tuple(np.round(np.asarray(t, dtype=float), 4).tolist()) for t in rl._replay_target[:4]}
+    assert stored == {(0.0, 0.5, 0.5), (0.11, 0.22, 0.33), (0.3, 0.5, 0.5)}
+    for batch in learner.batches[2::2]:
+        assert {tuple(np.round(t, 4).tolist()) for t in batch} <= stored
+    with pytest.raises(ValueError, match="replay targets"):
+        Reinforcement(learner, "positive", replay_targets="some")
+
+
+def test_symmetry_learns_each_target_with_its_three_mirrors():
+    from cuelearn.agents.symmetry import MIRRORS, mirror_actions, mirror_observations
+
+    learner = _FakeLearner()
+    rl = Reinforcement(learner, "positive", symmetry=True, observation_encoding="tuples", action_encoding="vector")
+    obs = np.random.default_rng(1).uniform(0, 1, 75)
+    played = np.array([0.3, 0.8, 0.6])
+    rl.learn(obs, played, 0.5, None)
+    (batch,) = learner.batches
+    want = [mirror_actions(played[None], "vector", fx, fy)[0] for fx, fy in MIRRORS]
+    np.testing.assert_allclose(batch, want)
+    np.testing.assert_allclose(learner.obs[0][1], mirror_observations(obs[None], "tuples", True, False)[0])
+    # the four mirrors of the angle: a, pi - a, -a, pi + a
+    a = decode_actions(np.array(want), "vector")[1]
+    expect = np.mod([a[0], np.pi - a[0], -a[0], np.pi + a[0]], 2 * np.pi)
+    np.testing.assert_allclose(np.cos(a - expect), 1.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("observation", ["tuples", "positions", "gray"])
+def test_mirrored_state_gives_the_mirrored_observation_and_expert_shot(observation):
+    from cuelearn.agents.symmetry import mirror_actions, mirror_observations
+    from cuelearn.physics import POCKETED
+
+    enc, expert = ObservationEncoding(observation, T7), Expert()
+    for k in range(12):
+        st = random_layout(k, n_reds=int(1 + k % 15)).to_state()
+        for fx, fy in ((True, False), (False, True), (True, True)):
+            m = st.copy()
+            on = m.motion != POCKETED
+            if fx:
+                m.pos[on, 0] = T7.width - m.pos[on, 0]
+            if fy:
+                m.pos[on, 1] = T7.length - m.pos[on, 1]
+            mirrored = mirror_observations(enc.encode(st)[None], observation, fx, fy)[0]
+            if observation == "gray":  # pixel-exact up to the rounding of a few edge pixels
+                assert np.mean(mirrored != enc.encode(m)) < 0.01
+            else:
+                np.testing.assert_allclose(mirrored, enc.encode(m), atol=1e-6)  # float32
+            for action in ("vector", "angle"):
+                shot = expert.action(balls_from_state(st, T7), action)
+                np.testing.assert_allclose(mirror_actions(shot[None], action, fx, fy)[0],
+                                           expert.action(balls_from_state(m, T7), action), atol=1e-9)
+
+
+def test_mirrored_shot_scores_the_same():
+    from cuelearn.agents.symmetry import mirror_actions
+
+    lay = Layout("pool-7ft", {"white": (0.45, 0.6), "r1": (0.3, 1.2), "r2": (0.7, 1.5), "r3": (0.2, 1.8)})
+    shot = Expert().action(balls_from_state(lay.to_state(), T7), "angle")
+    for fx, fy in ((False, False), (True, False), (False, True), (True, True)):
+        balls = {k: ((T7.width - x) if fx else x, (T7.length - y) if fy else y) for k, (x, y) in lay.balls.items()}
+        p, a = decode_actions(mirror_actions(shot[None], "angle", fx, fy), "angle")
+        out = PoolGame("pool-7ft", layout=Layout("pool-7ft", balls)).play(p[0], a[0])
+        if not (fx or fy):
+            ref = out
+        assert (out.reward, out.first_hit, sorted(out.potted), out.white_potted) == \
+            (ref.reward, ref.first_hit, sorted(ref.potted), ref.white_potted)
 
 
 # -------------------------------------------------------------------- players

@@ -177,12 +177,18 @@ class Expert:
     max_speed: cue speed at power 1 (m/s, the game's ``max_speed``).
     arrive_speed: white speed wanted at contact (m/s). clearance: extra margin
     (m) beyond 2R for a path to count as clear. min_power: floor on power.
+    prefer_clear: take the first red with a clear path (the paper's expert,
+    default); False takes the first red in the order whatever lies between
+    (the white then meets a red on the way: +0.5 all the same). A rule
+    without the path test is a smoother function of the table, far quicker
+    for a network to imitate (docs/players.md).
     """
 
     choice: str = "first"
     max_speed: float = 6.0
     arrive_speed: float = 1.0
     clearance: float = 1e-3
+    prefer_clear: bool = True
     min_power: float = 0.02
     R: float = _R
     m_ball: float = _M_BALL
@@ -213,8 +219,8 @@ class Expert:
             contact = reds[j] - 2.0 * self.R * u
             others = np.delete(reds, j, axis=0)
             clear = bool(np.all(swept_disc_clear(w, contact, others, 2.0 * self.R + self.clearance)))
-            if clear:
-                best = (j, True)
+            if clear or not self.prefer_clear:
+                best = (j, clear)
                 break
             if best is None:
                 best = (j, False)

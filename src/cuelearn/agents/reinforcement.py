@@ -13,11 +13,30 @@ The expert is asked for a shot exactly on the shots its variant names and on
 no other (``target_source`` is the single place that decides).
 
 One update is one back-propagation step on one sample (the paper's online
-rule). Optional replay (``replay_size`` > 0): every positive shot is also
-kept in a ring buffer of that many past positive shots, and after each
-online update on a positive shot ``replay_steps`` more one-sample steps are
-taken on positives drawn uniformly from the buffer. Off by default, as in
-the paper.
+rule). Optional experience replay (Lin 1992; ``replay_size`` > 0), off by
+default as in the paper:
+
+* ``replay_targets="positive"``: every positive shot is also kept in a ring
+  buffer of that many past positive shots, and after each online update on
+  a positive shot ``replay_steps`` more steps are taken on positives drawn
+  uniformly from the buffer;
+* ``replay_targets="all"``: every target (the positive shots and the
+  expert's) goes to the buffer, and ``replay_steps`` steps follow every
+  online update.
+
+Each replay step is one back-propagation step on ``replay_batch`` samples
+drawn uniformly from the buffer (their squared errors summed, as
+``Learner.step`` does for a batch). Why: the online targets come in game
+order, many in a row from nearly the same table, and one pass over them in
+that order forgets what earlier tables taught. Imitating the expert on the
+game states of a 40,000-shot run, one online pass reached a median aiming
+error of 37 degrees; the same pass with one replayed minibatch of 32 after
+every sample, 19 degrees (docs/players.md).
+
+Optional mirrors (``symmetry=True``, ``agents.symmetry``): every target is
+learned together with its three mirror images through the table's centre
+lines (one step on the four, their errors summed), and all four go to the
+replay buffer.
 """
 
 from __future__ import annotations
@@ -27,10 +46,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .expert import Balls, Expert
+from .symmetry import with_mirrors
 
-__all__ = ["METHODS", "target_source", "Update", "Reinforcement"]
+__all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement"]
 
 METHODS: tuple[str, ...] = ("positive", "negative", "negative-neutral")
+REPLAY_TARGETS: tuple[str, ...] = ("positive", "all")  # which targets the replay buffer keeps
 
 
 def target_source(method: str, reward: float) -> str | None:
@@ -63,17 +84,27 @@ class Reinforcement:
 
     def __init__(self, learner, method: str = "positive", *, expert: Expert | None = None,
                  action_encoding: str = "vector", replay_size: int = 0, replay_steps: int = 1,
+                 replay_targets: str = "positive", replay_batch: int = 1,
+                 symmetry: bool = False, observation_encoding: str = "tuples",
                  rng: np.random.Generator | None = None):
         if method not in METHODS:
             raise ValueError(f"unknown reinforcement method {method!r}; known: {', '.join(METHODS)}")
         if replay_size < 0 or replay_steps < 0:
             raise ValueError("replay size and replay steps must be >= 0")
+        if replay_targets not in REPLAY_TARGETS:
+            raise ValueError(f"unknown replay targets {replay_targets!r}; known: {', '.join(REPLAY_TARGETS)}")
+        if replay_batch < 1:
+            raise ValueError("replay batch must be >= 1 sample")
         self.learner = learner
         self.method = method
         self.expert = expert if expert is not None else Expert()
         self.action_encoding = action_encoding
         self.replay_size = int(replay_size)
         self.replay_steps = int(replay_steps)
+        self.replay_targets = replay_targets
+        self.replay_batch = int(replay_batch)
+        self.symmetry = bool(symmetry)
+        self.observation_encoding = observation_encoding
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.expert_calls = 0
         n_in, n_out = learner.config.input_size, learner.config.output_size
@@ -95,10 +126,15 @@ class Reinforcement:
             target = self.expert.action(balls, self.action_encoding)
         else:
             target = np.asarray(played, dtype=np.float64)
-        loss = self.learner.step(obs, target)
+        if self.symmetry:
+            samples, targets = with_mirrors(obs, target, self.observation_encoding, self.action_encoding)
+        else:
+            samples, targets = np.asarray(obs)[None], np.asarray(target, dtype=np.float64).reshape(1, -1)
+        loss = self.learner.step(samples, targets)
         replayed = 0
-        if source == "played" and self.replay_size > 0:
-            self._store(obs, target)
+        if self.replay_size > 0 and (source == "played" or self.replay_targets == "all"):
+            for o, t in zip(samples, targets):
+                self._store(o, t)
             replayed = self._replay()
         return Update(source, loss, replayed)
 
@@ -114,8 +150,9 @@ class Reinforcement:
         n = min(self.replay_count, self.replay_size)
         if n < 2:
             return 0
-        for j in self.rng.integers(0, n, self.replay_steps):
-            self.learner.step(self._replay_obs[j:j + 1], self._replay_target[j:j + 1])
+        for _ in range(self.replay_steps):
+            j = self.rng.integers(0, n, self.replay_batch)
+            self.learner.step(self._replay_obs[j], self._replay_target[j])
         return self.replay_steps
 
     # checkpoint support

@@ -49,7 +49,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--target-success", type=float, default=0.2,
                    help="success rate at which confidence stops growing (default 0.2)")
     p.add_argument("--replay", type=int, default=0, help="replay buffer of past positive shots (default 0: off)")
-    p.add_argument("--replay-steps", type=int, default=1, help="replayed samples per positive shot (default 1)")
+    p.add_argument("--replay-steps", type=int, default=1,
+                   help="replay steps after each stored target (default 1)")
+    p.add_argument("--arrive-speed", type=float, default=1.0,
+                   help="the expert's speed (m/s) of the white at its red (default 1)")
+    p.add_argument("--expert-any-red", action="store_true",
+                   help="the expert aims at the first red on the table even when another ball is in the way "
+                        "(default: the first red with a clear path)")
+    p.add_argument("--replay-targets", choices=("positive", "all"), default="positive",
+                   help="what the replay buffer keeps: positive shots (default) or every target, the expert's too")
+    p.add_argument("--symmetry", action="store_true",
+                   help="learn every target with its three mirror images through the table's centre lines")
+    p.add_argument("--replay-batch", type=int, default=1, help="samples per replay step (default 1)")
     p.add_argument("--checkpoint-every", type=int, default=500, help="shots between checkpoints (default 500)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the run's metadata as one JSON object")
@@ -74,9 +85,11 @@ def run(args) -> int:
                               observation=args.observation, action=args.action, layout=args.layout,
                               table=args.table, max_shots=args.max_shots, hidden=args.hidden,
                               learning_rate=args.learning_rate, momentum=args.momentum, activation=args.activation,
-                              rank=args.rank,
+                              rank=args.rank, arrive_speed=args.arrive_speed,
+                              expert_prefer_clear=not args.expert_any_red,
                               target_success=args.target_success, replay_size=args.replay,
-                              replay_steps=args.replay_steps, checkpoint_every=args.checkpoint_every)
+                              replay_steps=args.replay_steps, replay_targets=args.replay_targets,
+                              replay_batch=args.replay_batch, symmetry=args.symmetry, checkpoint_every=args.checkpoint_every)
             trainer = Trainer(cfg, out)
     except FileNotFoundError as exc:
         raise UserError(f"{exc}; start it without --resume") from None

@@ -84,7 +84,10 @@ def make_player(spec: str, *, rank: float | None = None, greedy: bool = False, m
     speed = float(info.get("max_speed", max_speed))
     r = float(info.get("rank", 0.0) if rank is None else rank)
     conf = float(info.get("confidence", 1.0))
+    # the run's own confidence rule (older weights carry none: the defaults)
     expl = Exploration(rank=r, explore=0.0 if greedy else 1.0, confidence=min(1.0, max(0.0, conf)),
+                       step=float(info.get("confidence_step", Exploration.step)),
+                       target_success=float(info.get("target_success", Exploration.target_success)),
                        max_speed=speed)
     player = NetworkPlayer(learner, expl, action_encoding=info.get("action", "vector"), name=str(spec))
     settings = {"observation": info.get("observation", "tuples"), "action": info.get("action", "vector"),

@@ -101,8 +101,12 @@ class TrainConfig:
     target_success: float = 0.2
     arrive_speed: float = 1.0
     expert_choice: str = "first"
+    expert_prefer_clear: bool = True
     replay_size: int = 0
     replay_steps: int = 1
+    replay_targets: str = "positive"
+    replay_batch: int = 1
+    symmetry: bool = False
     checkpoint_every: int = 500
     torch_threads: int = 1
 
@@ -148,7 +152,9 @@ class TrainConfig:
         """What a weights file needs besides the network to play as trained."""
         return {"observation": self.observation, "action": self.action, "table": self.table,
                 "max_speed": self.max_speed, "method": self.method, "rank": self.rank,
-                "arrive_speed": self.arrive_speed, "expert_choice": self.expert_choice}
+                "confidence_step": self.confidence_step, "target_success": self.target_success,
+                "arrive_speed": self.arrive_speed, "expert_choice": self.expert_choice,
+                "expert_prefer_clear": self.expert_prefer_clear}
 
 
 def run_summary(shots: list[dict] | None = None, games: list[dict] | None = None, num_envs: int = 1) -> dict:
@@ -271,10 +277,13 @@ class Trainer:
         self.learner = Learner(c.network_config(n_in, action_size(c.action)))
         self.exploration = Exploration(rank=c.rank, explore=1.0, confidence=0.0, step=c.confidence_step,
                                        target_success=c.target_success, max_speed=c.max_speed)
-        self.expert = Expert(choice=c.expert_choice, max_speed=c.max_speed, arrive_speed=c.arrive_speed)
+        self.expert = Expert(choice=c.expert_choice, max_speed=c.max_speed, arrive_speed=c.arrive_speed,
+                             prefer_clear=c.expert_prefer_clear)
         self.rng = np.random.default_rng([c.seed, 0x5EED])
         self.reinforcement = Reinforcement(self.learner, c.method, expert=self.expert, action_encoding=c.action,
                                            replay_size=c.replay_size, replay_steps=c.replay_steps,
+                                           replay_targets=c.replay_targets, replay_batch=c.replay_batch,
+                                           symmetry=c.symmetry, observation_encoding=c.observation,
                                            rng=np.random.default_rng([c.seed, 0xEE]))
         self.obs, _ = self.env.reset(seed=int(c.seed))
         self.tg = _TableGames.fresh(c.num_envs)

@@ -101,6 +101,8 @@ class NetworkBrain(Brain):
                                                      choice=self.expert_choice),
                 action_encoding=self.action_encoding, replay_size=int(rc.get("replay_size", 0)),
                 replay_steps=int(rc.get("replay_steps", 1)),
+                replay_targets=str(rc.get("replay_targets", "positive")), replay_batch=int(rc.get("replay_batch", 1)),
+                symmetry=bool(rc.get("symmetry", False)), observation_encoding=str(rc.get("observation", "tuples")),
                 rng=np.random.default_rng(None if seed is None else [int(seed), 0xEE]))
         self.out = out
         self.tables = int(tables)
