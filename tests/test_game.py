@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from cuelearn.game import (BALL_IDS, RED_IDS, GameOver, Layout, LayoutError, PoolGame, load_layout, parse_layout,
-                           rack_layout, random_layout, score_turn, settle)
-from cuelearn.game.layout import CUSHION_MARGIN, RACK_GAP, nearest_free_spot
+                           rack_layout, random_layout, score_and_settle, score_turn, settle, turn_end)
+from cuelearn.game.layout import CUSHION_MARGIN, PLACE_GAP, RACK_GAP, nearest_free_spot
 from cuelearn.physics import POCKETED, BallParams, BallState, get_table, validate_state
 
 R = BallParams().R
@@ -270,3 +270,168 @@ def test_random_play_keeps_states_valid():
         assert np.all(game.state.vel == 0) and np.all(game.state.motion[game.state.motion != POCKETED] == 0)
         assert game.state.motion[0] != POCKETED
     assert moved > 0
+
+
+def test_nearest_free_spot_searches_ring_by_ring():
+    """The search tests blocks of rings at once; it finds what the plain
+    ring-by-ring search (written out here) finds, to the last bit."""
+    from cuelearn.game.layout import _outside_pockets, _placement_box, valid_spot
+
+    def ring_by_ring(table, target, others, R, margin=CUSHION_MARGIN, gap=PLACE_GAP, step=None):
+        x_lo, x_hi, y_lo, y_hi = _placement_box(table, R, margin)
+        others = np.asarray(others, dtype=np.float64).reshape(-1, 2)
+        tx = min(max(float(target[0]), x_lo), x_hi)
+        ty = min(max(float(target[1]), y_lo), y_hi)
+        if valid_spot(table, tx, ty, others, R, margin, gap):
+            return tx, ty
+        step = R / 4 if step is None else float(step)
+        max_ring = int(math.ceil(math.hypot(table.width, table.length) / step)) + 1
+        for k in range(1, max_ring + 1):
+            n = max(8, int(math.ceil(2 * math.pi * k)))
+            ang = np.arange(n) * (2 * math.pi / n)
+            x = tx + k * step * np.cos(ang)
+            y = ty + k * step * np.sin(ang)
+            ok = (x >= x_lo) & (x <= x_hi) & (y >= y_lo) & (y <= y_hi) & _outside_pockets(table, x, y, margin)
+            if len(others):
+                d2 = (x[:, None] - others[None, :, 0]) ** 2 + (y[:, None] - others[None, :, 1]) ** 2
+                ok &= np.all(d2 >= (2 * R + gap) ** 2, axis=1)
+            hit = np.flatnonzero(ok)
+            if hit.size:
+                return float(x[hit[0]]), float(y[hit[0]])
+
+    rng = np.random.default_rng(4)
+    rings = 0
+    for i in range(300):
+        others = rng.uniform(0, 1, (int(rng.integers(1, 16)), 2)) * (W, L)
+        # on a ball (a ring search), or anywhere, in a pocket mouth included
+        target = others[0] + rng.normal(0, 0.01, 2) if i % 2 else rng.uniform(-0.05, 1.05, 2) * (W, L)
+        step = None if i % 3 else float(rng.uniform(0.002, 0.02))
+        got = nearest_free_spot(T7, target, others, R, step=step)
+        assert got == ring_by_ring(T7, target, others, R, step=step)
+        rings += got != (min(max(target[0], R + CUSHION_MARGIN), W - R - CUSHION_MARGIN),
+                         min(max(target[1], R + CUSHION_MARGIN), L - R - CUSHION_MARGIN))
+    assert rings > 100
+
+
+def test_pocket_check_of_one_point_rounds_like_numpy_scalars():
+    """The layout checks test single points in Python floats; they decide as
+    the numpy-scalar form of ``_outside_pockets`` does, at the pocket circles too."""
+    from cuelearn.game.layout import _outside_pockets, _outside_pockets_at
+
+    rng = np.random.default_rng(5)
+    for cx, cy, r, _ in T7.pockets:
+        for margin in (0.0, CUSHION_MARGIN):
+            ang = rng.uniform(0, 2 * np.pi, 400)
+            dist = (r + margin) * (1 + rng.choice([-1, 1], 400) * 10.0 ** rng.uniform(-16, -1, 400))
+            for x, y in zip((cx + dist * np.cos(ang)).tolist(), (cy + dist * np.sin(ang)).tolist()):
+                assert _outside_pockets_at(T7, x, y, margin) == bool(
+                    _outside_pockets(T7, np.float64(x), np.float64(y), margin))
+
+
+# ---------------------------------------------------------------- batch forms
+
+
+def test_strike_rows_equal_strike_for_bit_for_bit():
+    game = PoolGame(max_speed=5.5)
+    rng = np.random.default_rng(6)
+    angles = np.concatenate([
+        [0.0, -0.0, 1e-300, -1e-300, -1e-17, math.pi, -math.pi, 2 * math.pi, -2 * math.pi, math.pi / 2,
+         1e6, -1e6, 3 * math.pi / 4, -3 * math.pi / 4, math.nextafter(2 * math.pi, 0), math.nextafter(0, -1)],
+        rng.uniform(-math.pi, math.pi, 3000), rng.uniform(-100, 100, 1000),
+        np.arange(-720, 721) * (math.pi / 180)])
+    power = np.concatenate([[0.0, 1.0, math.nextafter(1, 0)], rng.uniform(0, 1, angles.size - 3)])
+    rows = game.strike_rows(power, angles)
+    want = np.stack([game.strike_for(p, a).as_array() for p, a in zip(power.tolist(), angles.tolist())])
+    assert rows.tobytes() == want.tobytes()  # the same bits, signs of zeros included
+    with pytest.raises(ValueError, match="power"):
+        game.strike_rows([0.5, 1.5], [0.0, 0.0])
+    with pytest.raises(ValueError, match="power"):
+        game.strike_rows([np.nan], [0.0])
+    with pytest.raises(ValueError, match="angle"):
+        game.strike_rows([0.5, 0.5], [0.0, np.inf])
+
+
+def test_turn_end_on_numbers_and_arrays():
+    assert turn_end(0, 5, 300) == (True, False)
+    assert turn_end(3, 300, 300) == (False, True)
+    assert turn_end(0, 300, 300) == (True, False)  # the last red on the last shot: terminated
+    assert turn_end(3, 5, 300) == (False, False)
+    assert all(type(v) is bool for v in turn_end(3, 5, 300))
+    term, trunc = turn_end(np.array([0, 3, 0, 3]), np.array([5, 300, 300, 5]), 300)
+    assert list(term) == [True, False, True, False] and list(trunc) == [False, True, False, False]
+
+
+def _after_shot(balls: dict, potted: dict | None = None, moving=()) -> BallState:
+    """A state as the physics leaves it: ``potted`` id -> pocket index, the
+    balls in ``moving`` still rolling (a truncated shot)."""
+    st = _state(balls)
+    for bid, p in (potted or {}).items():
+        k = BALL_IDS.index(bid)
+        st.motion[k] = POCKETED
+        st.pocket[k] = p
+        st.pos[k] = T7.pockets[p, :2]
+    for bid in moving:
+        k = BALL_IDS.index(bid)
+        st.motion[k] = 3
+        st.vel[k] = (0.1, 0.2)
+        st.spin[k] = (1.0, -0.5, 2.0)
+    return st
+
+
+def test_score_and_settle_batch_equals_each_table_alone():
+    """Every case of the rules in one batch; each table comes out as
+    ``settle`` and ``score_turn`` make it alone (B = 1, what PoolGame.apply runs)."""
+    start = (0.5, 0.5)
+    mouth = (-0.01, L / 2)  # between the jaws of the left side pocket
+    cases = [  # (state after the shot, first hit row, expected moved)
+        (_after_shot({"white": (0.3, 0.6), "r1": (0.5, 1.5), "r2": (0.7, 1.2)}), 1, {}),
+        (_after_shot({"white": start, "r1": (0.5, 1.5), "r2": (0.7, 1.2)}, {"r1": 5}), 1, {}),
+        (_after_shot({"white": start, "r1": (0.5, 1.5), "r2": (0.7, 1.2)}, {"white": 0}), -1, {"white": start}),
+        (_after_shot({"white": start, "r1": start, "r2": (0.7, 1.2)}, {"white": 2}), 1, None),  # start taken
+        (_after_shot({"white": (0.3, 0.6), "r1": mouth, "r2": (0.7, 1.2)}), 1, None),
+        (_after_shot({"white": start, "r1": mouth, "r2": (0.7, 1.2)}, {"white": 0, "r2": 3}), 2, None),
+        (_after_shot({"white": (0.3, 0.6), "r1": (0.6, 1.2), "r2": (0.62, 1.21)}, moving=("r2",)), 2, None),
+        (_after_shot({"white": start, "r1": (0.5, 1.5), "r2": (0.7, 1.2), "r3": (0.2, 0.4)},
+                     {"white": 1, "r1": 4, "r2": 0}), 3, {"white": start}),
+    ]
+    before = np.stack([_state({"white": start, "r1": (0.5, 1.5), "r2": (0.7, 1.2), "r3": (0.2, 0.4)}).motion
+                       for _ in cases])
+    for b, (st, _, _) in enumerate(cases):  # r3 is on the table in the last case only
+        before[b, BALL_IDS.index("r3")] = 0 if b == len(cases) - 1 else POCKETED
+    batch = BallState(BALL_IDS, np.stack([c[0].pos for c in cases]), np.stack([c[0].vel for c in cases]),
+                      np.stack([c[0].spin for c in cases]), np.stack([c[0].motion for c in cases]),
+                      np.stack([c[0].pocket for c in cases]))
+    first_hit = np.array([c[1] for c in cases])
+    scored = score_and_settle(T7, before, batch, first_hit, np.array([start] * len(cases)), R)
+    for b, (st, fh, want_moved) in enumerate(cases):
+        alone, moved = settle(T7, st, start, R)
+        validate_state(T7, alone)
+        for name in ("pos", "vel", "spin", "motion", "pocket"):
+            assert np.array_equal(getattr(batch, name)[b], getattr(alone, name)), (b, name)
+        assert scored.moved.get(b, {}) == moved
+        if want_moved is not None:
+            assert moved == want_moved
+        new = (st.motion == POCKETED) & (before[b] != POCKETED)
+        assert list(scored.potted_into[b]) == [int(p) if n else -1 for p, n in zip(st.pocket, new)]
+        reds = int(new[1:].sum())
+        assert scored.reds_potted[b] == reds
+        assert scored.hit_red[b] == (fh >= 1)
+        assert scored.reward[b] == score_turn(reds, bool(new[0]), fh >= 1)
+        assert scored.reds_left[b] == int(np.count_nonzero(alone.motion[1:] != POCKETED))
+    assert [scored.reward[b] for b in (2, 5, 7)] == [-8.0, 2.0, 12.0]
+    assert set(scored.moved[3]) == {"white"} and scored.moved[3]["white"] != start
+    assert set(scored.moved[4]) == {"r1"} and set(scored.moved[5]) == {"r1", "white"}
+    assert set(scored.moved[6]) == {"r2"}  # the overlap: the later red in id order moves
+
+
+def test_resume_continues_a_game():
+    a = PoolGame(layout="random", seed=3, max_shots=5)
+    for _ in range(2):
+        a.play(0.6, 1.0)
+    b = PoolGame(layout=a.layout, max_shots=5)
+    b.resume(a.state.copy(), a.shots, a.total)
+    assert (b.shots, b.total, b.game_over, b.last) == (a.shots, a.total, False, None)
+    oa, ob = a.play(0.4, 2.0), b.play(0.4, 2.0)
+    assert oa.to_dict() == ob.to_dict()
+    b.resume(a.state.copy(), 5, 0.0)
+    assert b.game_over

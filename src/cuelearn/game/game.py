@@ -11,9 +11,13 @@ A turn maps the paper's action to a cue strike on the white:
 
 The shot is simulated with the physics' default models (frictional-inelastic
 ball-ball, Han 2005 cushions), then :meth:`PoolGame.apply` scores it and
-settles the table (``rules``). ``apply`` takes a result simulated anywhere
-(``simulate`` or one table of ``simulate_batch``), which is how the vector
-environment and the node graph share exactly these rules.
+settles the table (``rules.score_and_settle``). ``apply`` takes a result
+simulated anywhere (``simulate`` or one table of ``simulate_batch``), which is
+how the node graph shares exactly these rules. The vector environment plays
+its tables as stacked arrays instead of ``PoolGame`` objects, through the
+same pieces in their batch form: :meth:`PoolGame.strike_rows` (the strikes),
+``rules.score_and_settle`` (the scoring and settling, which ``apply`` runs
+with one table) and :func:`turn_end` (the end of the game).
 
 The game ends when every red is potted or after ``max_shots`` shots.
 """
@@ -27,10 +31,10 @@ import numpy as np
 
 from ..physics import POCKETED, BallParams, BallState, CueParams, Models, ShotResult, Strike, Table, get_table, simulate
 from ..physics.table import TABLE_NAMES
-from .layout import BALL_IDS, RED_IDS, WHITE, Layout, LayoutError, check_layout, layout_from_spec, random_layout
-from .rules import newly_potted, score_turn, settle
+from .layout import BALL_IDS, WHITE, Layout, LayoutError, check_layout, layout_from_spec, random_layout
+from .rules import score_and_settle
 
-__all__ = ["PoolGame", "TurnOutcome", "DEFAULT_MAX_SHOTS", "DEFAULT_MAX_SPEED", "GameOver"]
+__all__ = ["PoolGame", "TurnOutcome", "DEFAULT_MAX_SHOTS", "DEFAULT_MAX_SPEED", "GameOver", "turn_end"]
 
 DEFAULT_MAX_SHOTS = 300
 DEFAULT_MAX_SPEED = 6.0  # m/s, the cue speed at power 1
@@ -40,6 +44,13 @@ _WHITE_ROW = BALL_IDS.index(WHITE)
 
 class GameOver(RuntimeError):
     """A shot was asked for after the game ended."""
+
+
+def turn_end(reds_left, shots, max_shots):
+    """(terminated, truncated) after a turn: terminated when no red is left,
+    truncated when the shot limit is reached with reds left. Takes numbers
+    (bools come back) or arrays over tables (bool arrays come back)."""
+    return reds_left == 0, (shots >= max_shots) & (reds_left != 0)
 
 
 @dataclass
@@ -111,8 +122,9 @@ class PoolGame:
             paper's game uses the physics defaults).
 
     ``state`` (16 balls in ``BALL_IDS`` order) belongs to the game: read or
-    copy it, but change it only through :meth:`reset`, :meth:`play` and
-    :meth:`apply`, which keep ``shots``, ``total`` and ``game_over`` in step.
+    copy it, but change it only through :meth:`reset`, :meth:`play`,
+    :meth:`apply` and :meth:`resume`, which keep ``shots``, ``total`` and
+    ``game_over`` in step.
     """
 
     def __init__(self, table: Table | str = "pool-7ft", layout="rack", max_shots: int = DEFAULT_MAX_SHOTS,
@@ -152,7 +164,8 @@ class PoolGame:
             lay = layout_from_spec(spec, self.table, params=self.params)
         if lay.table != self.table.name:
             raise LayoutError(f"the layout is for table {lay.table} but the game is on {self.table.name}")
-        check_layout(lay, self.params)
+        if lay is not spec:  # (layout_from_spec has just checked a Layout given as such)
+            check_layout(lay, self.params)
         self.layout: Layout = lay
         self.state: BallState = lay.to_state()
         self.shots = 0
@@ -160,6 +173,21 @@ class PoolGame:
         self.last: TurnOutcome | None = None
         self._over = self.reds_left == 0  # (shots is 0 < max_shots)
         return self.state
+
+    def resume(self, state: BallState, shots: int, total: float) -> None:
+        """Continue this game from a position reached elsewhere: ``state``
+        (16 balls, ``BALL_IDS`` order, at rest) after ``shots`` shots that scored
+        ``total``. The layout, and so the white's starting place, stays this
+        game's; ``last`` becomes None. (The vector env plays its tables as
+        arrays and brings its games up to date through this.)"""
+        if state.ids != BALL_IDS:
+            raise ValueError("the state is not one of this game (ball ids differ)")
+        self.state = state
+        self.shots = int(shots)
+        self.total = float(total)
+        self.last = None
+        terminated, truncated = turn_end(self.reds_left, self.shots, self.max_shots)
+        self._over = terminated or truncated
 
     @property
     def reds_left(self) -> int:
@@ -196,6 +224,29 @@ class PoolGame:
         phi = math.degrees(angle) % 360.0
         return Strike(WHITE, power * self.max_speed, phi, float(theta), float(a), float(b))
 
+    def strike_rows(self, power, angle) -> np.ndarray:
+        """:meth:`strike_for` of B centre-ball actions at once: the (B, 5) rows
+        (V0, phi, theta, a, b) that ``simulate_batch`` takes for the white. Row
+        ``i`` equals ``strike_for(power[i], angle[i]).as_array()`` bit for bit:
+        ``np.degrees`` multiplies by the same constant as ``math.degrees`` and
+        ``np.remainder`` rounds and signs like Python's ``%`` (``tests/test_game.py``
+        checks both over edge cases).
+
+        Raises:
+            ValueError: a power not finite in [0, 1], or a non-finite angle.
+        """
+        power = np.asarray(power, dtype=np.float64).reshape(-1)
+        angle = np.asarray(angle, dtype=np.float64).reshape(-1)
+        if power.shape != angle.shape:
+            raise ValueError(f"power and angle must have the same length, got {power.size} and {angle.size}")
+        if not ((power >= 0.0) & (power <= 1.0) & np.isfinite(angle)).all():  # (NaN compares False)
+            for p, a in zip(power.tolist(), angle.tolist()):
+                self.strike_for(p, a)  # raises strike_for's error for the first bad action
+        rows = np.zeros((power.size, 5))
+        rows[:, 0] = power * self.max_speed
+        rows[:, 1] = np.degrees(angle) % 360.0
+        return rows
+
     prepare = strike_for  # the architecture's name for the action -> Strike step
 
     def play(self, power: float, angle: float, theta: float = 0.0, a: float = 0.0, b: float = 0.0,
@@ -212,31 +263,33 @@ class PoolGame:
         """Score ``result`` (the shot ``strike`` simulated from :attr:`state`,
         by ``simulate`` or ``simulate_batch``) and move the game on."""
         self._check_not_over()
-        before = self.state
-        after = result.state
-        if after.ids != BALL_IDS:
+        if result.state.ids != BALL_IDS:
             raise ValueError("the result is not a shot of this game (ball ids differ)")
-        rows = newly_potted(before, after)
+        # the rules' batch form with one table, on a copy (the result keeps the
+        # state the physics left); the (1, n, ...) views write into ``after``
+        after = result.state.copy()
+        one_table = BallState(BALL_IDS, after.pos[None], after.vel[None], after.spin[None], after.motion[None],
+                              after.pocket[None])
+        scored = score_and_settle(self.table, self.state.motion[None], one_table, np.array([result.first_hit]),
+                                  np.array([self.white_start]), self.params.R)
         pockets = self.table.pocket_ids
-        potted = {BALL_IDS[k]: pockets[int(after.pocket[k])] for k in rows if k != _WHITE_ROW}
-        white_potted = _WHITE_ROW in rows
-        first_hit = result.first_hit_id
-        hit_red = first_hit is not None and first_hit in RED_IDS
-        reward = score_turn(len(potted), white_potted, hit_red)
+        potted_into = scored.potted_into[0].tolist()
+        potted = {BALL_IDS[k]: pockets[p] for k, p in enumerate(potted_into) if p >= 0 and k != _WHITE_ROW}
+        white_potted = potted_into[_WHITE_ROW] >= 0
+        reward = float(scored.reward[0])
 
-        self.state, moved = settle(self.table, after, self.white_start, self.params.R)
+        self.state = after
         self.shots += 1
         self.total += reward
-        reds_left = int(np.count_nonzero(self.state.motion[1:] != POCKETED))
-        terminated = reds_left == 0
-        truncated = not terminated and self.shots >= self.max_shots
+        reds_left = int(scored.reds_left[0])
+        terminated, truncated = turn_end(reds_left, self.shots, self.max_shots)
         outcome = TurnOutcome(
-            first_hit=first_hit, potted=potted, white_potted=white_potted, hit_red=hit_red,
+            first_hit=result.first_hit_id, potted=potted, white_potted=white_potted, hit_red=bool(scored.hit_red[0]),
             cushion_hits=int(result.cushion_hits), reward=reward, strike=strike, result=result,
             game_over=terminated or truncated,
-            white_pocket=pockets[int(after.pocket[_WHITE_ROW])] if white_potted else None,
+            white_pocket=pockets[potted_into[_WHITE_ROW]] if white_potted else None,
             terminated=terminated, truncated=truncated, shot=self.shots, total=self.total,
-            reds_left=reds_left, moved=moved,
+            reds_left=reds_left, moved=scored.moved.get(0, {}),
         )
         self.last = outcome
         self._over = outcome.game_over

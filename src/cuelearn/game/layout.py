@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
@@ -158,6 +159,38 @@ def _outside_pockets(table: Table, x: np.ndarray, y: np.ndarray, margin: float) 
     return ok
 
 
+def _outside_pockets_at(table: Table, x: float, y: float, margin: float) -> bool:
+    """``_outside_pockets`` for one centre (the layout checks, one ball at a
+    time), in Python floats: much faster than on numpy float64 scalars, and the
+    same arithmetic (``** 2`` of either calls ``pow``; an array's ``** 2``
+    multiplies instead, which can differ in the last bit, so single points keep
+    this scalar form)."""
+    for cx, cy, r, _depth in table.pockets.tolist():
+        if not (x - cx) ** 2 + (y - cy) ** 2 > (r + margin) ** 2:
+            return False
+    return True
+
+
+@lru_cache(maxsize=16)
+def _rings(first: int, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rings ``first`` .. ``last`` of ``nearest_free_spot``'s search, their
+    sample points one after the other in search order: each point's ring
+    number, and the cosine and sine of its angle (these depend on the ring
+    only, so they are computed once; each ring's angles exactly as when the
+    search took one ring at a time)."""
+    ks, cos, sin = [], [], []
+    for k in range(first, last + 1):
+        n = max(8, int(math.ceil(2 * math.pi * k)))
+        ang = np.arange(n) * (2 * math.pi / n)
+        ks.append(np.full(n, k, dtype=np.int64))
+        cos.append(np.cos(ang))
+        sin.append(np.sin(ang))
+    out = (np.concatenate(ks), np.concatenate(cos), np.concatenate(sin))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 def valid_spot(table: Table, x: float, y: float, others: np.ndarray, R: float,
                margin: float = CUSHION_MARGIN, gap: float = PLACE_GAP) -> bool:
     """True if a ball centred at (x, y) m lies ``margin`` inside the cloth, outside
@@ -165,7 +198,7 @@ def valid_spot(table: Table, x: float, y: float, others: np.ndarray, R: float,
     x_lo, x_hi, y_lo, y_hi = _placement_box(table, R, margin)
     if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):
         return False
-    if not _outside_pockets(table, np.float64(x), np.float64(y), margin):
+    if not _outside_pockets_at(table, float(x), float(y), margin):
         return False
     if len(others):
         d2 = ((np.asarray(others) - (x, y)) ** 2).sum(axis=1)
@@ -198,11 +231,16 @@ def nearest_free_spot(table: Table, target: tuple[float, float], others: np.ndar
     step = R / 4 if step is None else float(step)
     max_ring = int(math.ceil(math.hypot(table.width, table.length) / step)) + 1
     min_d2 = (2 * R + gap) ** 2
-    for k in range(1, max_ring + 1):
-        n = max(8, int(math.ceil(2 * math.pi * k)))
-        ang = np.arange(n) * (2 * math.pi / n)
-        x = tx + k * step * np.cos(ang)
-        y = ty + k * step * np.sin(ang)
+    # Rings 1-8, 9-24, 25-56, ... are tested a block at a time (one ball on the
+    # target is cleared by ring 9): the first free point of a block in search
+    # order is the first free point of its rings taken one by one.
+    first = 1
+    while first <= max_ring:
+        last = min(2 * first + 6, max_ring)
+        ks, cos, sin = _rings(first, last)
+        radius = ks * step  # k * step of each point's ring k
+        x = tx + radius * cos
+        y = ty + radius * sin
         ok = (x >= x_lo) & (x <= x_hi) & (y >= y_lo) & (y <= y_hi) & _outside_pockets(table, x, y, margin)
         if len(others):
             d2 = (x[:, None] - others[None, :, 0]) ** 2 + (y[:, None] - others[None, :, 1]) ** 2
@@ -211,6 +249,7 @@ def nearest_free_spot(table: Table, target: tuple[float, float], others: np.ndar
         if hit.size:
             j = int(hit[0])
             return float(x[j]), float(y[j])
+        first = last + 1
     raise RuntimeError("no free spot on the cloth")
 
 
@@ -229,7 +268,7 @@ def check_layout(layout: Layout, params: BallParams = _DEFAULT_PARAMS, where: st
         if not table.on_cloth(x, y, R):
             raise LayoutError(f"{where}: ball {bid!r} at ({x:.4f}, {y:.4f}) m is off the cloth of {table.name} "
                               f"(x must lie in [{R:.4f}, {table.width - R:.4f}], y in [{R:.4f}, {table.length - R:.4f}])")
-        if not _outside_pockets(table, np.float64(x), np.float64(y), 0.0):
+        if not _outside_pockets_at(table, float(x), float(y), 0.0):
             raise LayoutError(f"{where}: ball {bid!r} at ({x:.4f}, {y:.4f}) m is inside a pocket")
     ids = list(layout.balls)
     xy = np.array([layout.balls[b] for b in ids])
