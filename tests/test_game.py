@@ -313,6 +313,25 @@ def test_nearest_free_spot_searches_ring_by_ring():
     assert rings > 100
 
 
+def test_valid_spot_decides_at_the_gap_as_numpy_rows_do():
+    """valid_spot squares the distances column by column; at 2R + PLACE_GAP
+    (to 1e-17 relative) it decides as the row form ``((others - p) ** 2).sum(1)``."""
+    from cuelearn.game.layout import valid_spot
+
+    rng = np.random.default_rng(7)
+    d = 2 * R + PLACE_GAP
+    checked = 0
+    for _ in range(3000):
+        others = rng.uniform(0.3, 0.7, (int(rng.integers(1, 16)), 2)) * (W, L)  # away from cushions and pockets
+        ang = rng.uniform(0, 2 * np.pi)
+        rel = 1 + rng.choice([-1, 1]) * 10.0 ** rng.uniform(-17, -12)
+        x, y = (float(v) for v in others[0] + d * rel * np.array([np.cos(ang), np.sin(ang)]))
+        row_form = not np.any(((others - (x, y)) ** 2).sum(axis=1) < d ** 2)
+        assert valid_spot(T7, x, y, others, R) == row_form
+        checked += row_form
+    assert 0 < checked < 3000
+
+
 def test_pocket_check_of_one_point_rounds_like_numpy_scalars():
     """The layout checks test single points in Python floats; they decide as
     the numpy-scalar form of ``_outside_pockets`` does, at the pocket circles too."""

@@ -201,8 +201,10 @@ def valid_spot(table: Table, x: float, y: float, others: np.ndarray, R: float,
     if not _outside_pockets_at(table, float(x), float(y), margin):
         return False
     if len(others):
-        d2 = ((np.asarray(others) - (x, y)) ** 2).sum(axis=1)
-        if np.any(d2 < (2 * R + gap) ** 2):
+        others = np.asarray(others)
+        dx = others[:, 0] - x
+        dy = others[:, 1] - y
+        if (dx * dx + dy * dy < (2 * R + gap) ** 2).any():
             return False
     return True
 
