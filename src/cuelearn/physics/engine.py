@@ -637,7 +637,10 @@ def simulate_batch(table: Table | str, states: BallState, strikes: np.ndarray | 
     spin = np.array(states.spin, dtype=np.float64, copy=True)
     motion = np.array(states.motion, dtype=np.int64, copy=True)
     pocket = np.array(states.pocket, dtype=np.int64, copy=True)
-    sb = np.broadcast_to(np.asarray(strike_ball, dtype=np.int64), (B,)).copy()
+    if np.ndim(strike_ball) == 0:
+        sb = np.full(B, strike_ball, dtype=np.int64)
+    else:
+        sb = np.broadcast_to(np.asarray(strike_ball, dtype=np.int64), (B,)).copy()
     if strikes is None:
         strikes = np.zeros((B, 5))
         sb[:] = -1
