@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode
 
 import cuelearn.env  # noqa: F401  (registers cuelearn/Pool-v0)
 from cuelearn.env import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding, PoolEnv, PoolVectorEnv
-from cuelearn.game import BALL_IDS, Layout, rack_layout
+from cuelearn.game import BALL_IDS, Layout, PoolGame, rack_layout
 from cuelearn.physics import get_table
 from cuelearn.render import RED_BGR, WHITE_BGR, TopView, to_gray
 
@@ -220,7 +220,7 @@ def _run_vector_equivalence(native, reference, steps, seed):
 
 
 def _assert_infos_equal(a: dict, b: dict):
-    assert set(a) == set(b)
+    assert list(a) == list(b)  # the same keys in the same order
     for k in a:
         assert a[k].dtype == b[k].dtype, k
         assert list(a[k]) == list(b[k]), k
@@ -239,6 +239,70 @@ def test_vector_env_equals_single_envs(obs, layout):
     assert n_done >= 3  # episodes ended and were autoreset
     native.close()
     reference.close()
+
+
+def test_vector_env_equals_single_envs_on_every_path_of_the_rules():
+    """A longer run on more tables, checked against single envs step by step,
+    that goes through every case of the rules' batch kernel and of their
+    general placement: the white potted and put back on its starting place,
+    the white potted with its starting place taken, a ball left in a pocket
+    mouth, reds potted, games ending and autoresets."""
+    from cuelearn.game import WHITE
+
+    kw = dict(layout="random", max_shots=25)
+    N = 8
+    native = gym.make_vec("cuelearn/Pool-v0", num_envs=N, vectorization_mode="vector_entry_point", **kw)
+    reference = gym.make_vec("cuelearn/Pool-v0", num_envs=N, vectorization_mode="sync", **kw)
+    rng = np.random.default_rng(0)
+    o1, i1 = native.reset(seed=0)
+    o2, i2 = reference.reset(seed=0)
+    np.testing.assert_array_equal(o1, o2)
+    _assert_infos_equal(i1, i2)
+    seen = dict.fromkeys(["respotted", "start_taken", "pocket_mouth", "red_potted", "autoreset"], 0)
+    for _ in range(120):
+        a = rng.uniform(-0.1, 1.1, size=native.action_space.shape).astype(np.float32)
+        r1 = native.step(a)
+        r2 = reference.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            np.testing.assert_array_equal(x, y)
+        _assert_infos_equal(r1[4], r2[4])
+        seen["autoreset"] += N - int(r1[4].get("_first_hit", np.zeros(N, bool)).sum())
+        for e in reference.envs:
+            game = e.unwrapped.game
+            o = game.last
+            if o is None:  # reset on this step
+                continue
+            seen["respotted"] += o.moved.get(WHITE) == game.white_start
+            seen["start_taken"] += o.white_potted and o.moved[WHITE] != game.white_start
+            seen["pocket_mouth"] += any(k != WHITE for k in o.moved)
+            seen["red_potted"] += bool(o.potted)
+    assert min(seen.values()) > 0, seen
+    # the games the native env hands out are its tables
+    for i, g in enumerate(native.unwrapped.games):
+        ref_game = reference.envs[i].unwrapped.game
+        for name in ("pos", "vel", "spin", "motion", "pocket"):
+            np.testing.assert_array_equal(getattr(g.state, name), getattr(ref_game.state, name))
+        assert (g.shots, g.total, g.game_over, g.white_start) == \
+            (ref_game.shots, ref_game.total, ref_game.game_over, ref_game.white_start)
+    native.close()
+    reference.close()
+
+
+def test_vector_env_takes_back_changed_games():
+    """A game changed between steps (as experiments.common.restore_tables
+    does) is what the next step plays on."""
+    lay = Layout("pool-7ft", {"white": (0.4, L / 2), "r1": (0.0296, L / 2), "r2": (0.6, 1.5)})
+    vec = PoolVectorEnv(2, action="angle")
+    vec.reset(seed=0)
+    vec.step(np.full((2, 2), 0.3, np.float32))
+    vec.games[1].reset(layout=lay)
+    vec.games[1].total = 5.0
+    obs, r, term, trunc, info = vec.step(np.array([[0.2, 0.1], [0.05, 0.5]], np.float32))
+    game = PoolGame(layout=lay)
+    o = game.play(*vec.act_encoding.decode(np.array([0.05, 0.5], np.float32))[:2])
+    assert r[1] == o.reward == 10.0 and info["potted"][1] == ("r1",) and info["total"][1] == 15.0
+    np.testing.assert_array_equal(obs[1], vec.obs_encoding.encode(game.state))
+    assert vec.games[1].shots == 1 and vec.games[0].shots == 2
 
 
 def test_vector_env_equals_independent_single_envs():

@@ -2,14 +2,33 @@
 
 ``gymnasium.make_vec("cuelearn/Pool-v0", num_envs=N,
 vectorization_mode="vector_entry_point", ...)`` builds a
-:class:`PoolVectorEnv`. Sub-env ``i`` is a ``PoolGame`` with its own
-``np_random``; a step decodes the N actions, simulates every table that is
-not being reset in one ``simulate_batch`` call (parallel over tables, no
-event logs), and hands each table's result to ``game.apply``, the very rules
-the single env uses. Observations, rewards, flags and infos are therefore
+:class:`PoolVectorEnv`. Sub-env ``i`` is table ``i`` with its own
+``np_random``. A step decodes the N actions, turns them into strikes
+(``PoolGame.strike_rows``), simulates every table that is not being reset in
+one ``simulate_batch`` call (parallel over tables, no event logs), scores and
+settles all of them in one compiled pass (``rules.score_and_settle``, which
+``PoolGame.apply`` runs for the single env with one table) and ends games
+with ``turn_end``. Observations, rewards, flags and infos are therefore
 identical to N single ``PoolEnv`` in a ``SyncVectorEnv`` with the same seeds
 (``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, as Gymnasium does);
 ``tests/test_env.py`` checks it.
+
+Why arrays: a turn is about 30 µs of physics per table on two cores, and
+handling each table's result as Python objects (a ``ShotResult``, a
+``TurnOutcome``, an info dict) cost more than that. So the tables live in
+stacked arrays (positions (N, 16, 2), velocities, spins, motion codes,
+pockets; shots and scores (N,)), which go to ``simulate_batch`` and the rules
+kernel as they are, and the infos are built as arrays directly, with the
+contents, dtypes and ``_key`` masks that ``VectorEnv._add_info`` gives the
+single env's ``step_info`` and ``reset_info`` dicts. Only the rare cases run
+per-table Python: a reset (the layout code), a table whose settling needs
+the general placement (``rules.settle``), the tuple of reds potted.
+
+``games`` still hands out one ``PoolGame`` per table (``render()`` and the
+experiments use them): reading it brings the games up to date with the
+arrays, and the next ``step`` or ``reset`` takes the games' states back, so
+code that changes a game between steps (``experiments.common.restore_tables``)
+keeps working. A loop that never reads ``games`` pays nothing for them.
 
 Autoreset: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default, declared in
 ``metadata["autoreset_mode"]``): the step after a sub-env terminates or
@@ -27,44 +46,22 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..game import PoolGame
+from ..game import BALL_IDS, WHITE, PoolGame, score_and_settle, turn_end
 from ..physics import BallState, simulate_batch
 from .encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
-from .pool_env import METADATA, reset_info, resolve_layout, step_info
+from .pool_env import METADATA, reset_info, resolve_layout
 
 __all__ = ["PoolVectorEnv"]
 
-
-def _batch_infos(env_infos: list[dict]) -> dict:
-    """The vector info dict of per-sub-env infos: what ``VectorEnv._add_info``
-    builds when called in sub-env order (each key's array type set by the first
-    sub-env that has the key, ``"_" + key`` the mask), one key at a time
-    instead of one sub-env at a time. Flat infos only (no nested dicts)."""
-    n = len(env_infos)
-    keys: dict[str, None] = {}
-    for d in env_infos:
-        keys.update(dict.fromkeys(d))
-    out: dict = {}
-    for key in keys:
-        present = [i for i, d in enumerate(env_infos) if key in d]
-        first = env_infos[present[0]][key]
-        numeric = type(first) in (int, float, bool) or isinstance(first, np.number)
-        if numeric and len(present) == n:  # every sub-env has it: one conversion
-            arr = np.array([d[key] for d in env_infos], dtype=type(first))
-        else:
-            if numeric:
-                arr = np.zeros(n, dtype=type(first))
-            elif isinstance(first, np.ndarray):
-                arr = np.zeros((n, *first.shape), dtype=first.dtype)
-            else:
-                arr = np.full(n, None, dtype=object)
-            for i in present:
-                arr[i] = env_infos[i][key]
-        mask = np.zeros(n, dtype=np.bool_)
-        mask[present] = True
-        out[key] = arr
-        out["_" + key] = mask
-    return out
+_WHITE_ROW = BALL_IDS.index(WHITE)
+# Ball id of each row, with None last, so that row -1 (no ball) gives None.
+_IDS_OR_NONE = np.array(list(BALL_IDS) + [None], dtype=object)
+# The keys of pool_env.step_info and reset_info in their order; the values
+# come from _step_values and _reset_values. (tests/test_env.py compares the
+# whole infos with a SyncVectorEnv of single envs, which build these dicts.)
+_STEP_KEYS = ("shot", "first_hit", "hit_red", "potted", "potted_pockets", "white_potted", "white_pocket",
+              "cushion_hits", "reds_left", "total", "power", "angle", "action_clipped")
+_RESET_KEYS = ("shot", "reds_left", "total")
 
 
 class PoolVectorEnv(VectorEnv):
@@ -89,10 +86,13 @@ class PoolVectorEnv(VectorEnv):
         from ..game import layout_from_spec
 
         self.num_envs = int(num_envs)
-        self.games = [PoolGame(table, "rack", max_shots=max_shots, max_speed=max_speed)
-                      for _ in range(self.num_envs)]
-        g0 = self.games[0]
+        # The games: for resets (layouts, their checks) and as the tables'
+        # public face (``games``); the arrays below are what steps play on.
+        self._games = [PoolGame(table, "rack", max_shots=max_shots, max_speed=max_speed)
+                       for _ in range(self.num_envs)]
+        g0 = self._games[0]
         self.table = g0.table
+        self.max_shots = g0.max_shots
         self.layout = layout if (isinstance(layout, str) and layout in ("rack", "random")) \
             else layout_from_spec(layout, self.table)
         self.obs_encoding = ObservationEncoding(observation, self.table)
@@ -108,8 +108,59 @@ class PoolVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape,
                              dtype=self.single_observation_space.dtype)
+        self._pockets_or_none = np.array(list(self.table.pocket_ids) + [None], dtype=object)
 
-    # ------------------------------------------------------------ helpers
+        # The tables, row i = sub-env i (balls in BALL_IDS order).
+        N, n = self.num_envs, len(BALL_IDS)
+        self._pos = np.zeros((N, n, 2))
+        self._vel = np.zeros((N, n, 2))
+        self._spin = np.zeros((N, n, 3))
+        self._motion = np.zeros((N, n), dtype=np.int64)
+        self._pocket = np.full((N, n), -1, dtype=np.int64)
+        self._white_start = np.zeros((N, 2))  # where each table's white goes back when potted
+        self._shots = np.zeros(N, dtype=np.int64)
+        self._total = np.zeros(N)
+        self._over = np.zeros(N, dtype=bool)
+        self._games_current = True  # the games show the arrays (no step since they were brought up to date)
+        self._games_out = False     # ``games`` was read since the last step or reset
+        for i, g in enumerate(self._games):
+            self._take_table(i, g)
+
+    # ------------------------------------------------------------ tables and games
+
+    def _take_table(self, i: int, g: PoolGame) -> None:
+        """Row ``i`` of the arrays from game ``g``."""
+        st = g.state
+        self._pos[i] = st.pos
+        self._vel[i] = st.vel
+        self._spin[i] = st.spin
+        self._motion[i] = st.motion
+        self._pocket[i] = st.pocket
+        self._white_start[i] = g.white_start
+        self._shots[i] = g.shots
+        self._total[i] = g.total
+        self._over[i] = g.game_over
+
+    @property
+    def games(self) -> list[PoolGame]:
+        """One ``PoolGame`` per sub-env, up to date with its table (``state``,
+        ``shots``, ``total``, ``game_over``; ``last`` is None). Changes made to
+        them between steps are taken back by the next ``step`` or ``reset``."""
+        if not self._games_current:
+            for i, g in enumerate(self._games):
+                g.resume(BallState(BALL_IDS, self._pos[i].copy(), self._vel[i].copy(), self._spin[i].copy(),
+                                   self._motion[i].copy(), self._pocket[i].copy()),
+                         int(self._shots[i]), float(self._total[i]))
+            self._games_current = True
+        self._games_out = True
+        return self._games
+
+    def _take_games_back(self) -> None:
+        """Before a step or reset: the games handed out may have been changed."""
+        if self._games_out:
+            for i, g in enumerate(self._games):
+                self._take_table(i, g)
+            self._games_out = False
 
     def _reset_one(self, i: int, seed, options: dict | None) -> dict:
         # the same seeding as gymnasium.Env.reset: a seed replaces the
@@ -117,8 +168,9 @@ class PoolVectorEnv(VectorEnv):
         if seed is not None or self._rngs[i] is None:
             self._rngs[i], _ = seeding.np_random(seed)
         spec = (options or {}).get("layout", self.layout)
-        g = self.games[i]
+        g = self._games[i]
         g.reset(layout=resolve_layout(spec, self.table, self._rngs[i], g.params))
+        self._take_table(i, g)
         self._obs[i] = self.obs_encoding.encode(g.state)
         return reset_info(g)
 
@@ -147,6 +199,7 @@ class PoolVectorEnv(VectorEnv):
             mask = np.asarray(mask)
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+        self._take_games_back()
         infos: dict = {}
         for i in range(self.num_envs):
             if mask[i]:
@@ -155,44 +208,131 @@ class PoolVectorEnv(VectorEnv):
         return self._obs.copy(), infos
 
     def step(self, actions):
-        power, angle, clipped = self.act_encoding.decode_batch(
-            np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1))
         N = self.num_envs
+        power, angle, clipped = self.act_encoding.decode_batch(
+            np.asarray(actions, dtype=np.float64).reshape(N, -1))
+        self._take_games_back()
+        resetting = np.flatnonzero(self._autoreset)
+        rows = np.flatnonzero(~self._autoreset)  # the tables that play a shot
+        over = rows[self._over[rows]]
+        if over.size:
+            raise RuntimeError(f"sub-env {over[0]} has not been reset; call reset() first")
         rewards = np.zeros(N, dtype=np.float64)
         terms = np.zeros(N, dtype=bool)
         truncs = np.zeros(N, dtype=bool)
-        env_infos: list[dict | None] = [None] * N
-
-        active = [i for i in range(N) if not self._autoreset[i]]
-        for i in active:
-            if self.games[i].game_over:
-                raise RuntimeError(f"sub-env {i} has not been reset; call reset() first")
-        if active:
-            strikes = [self.games[i].strike_for(power[i], angle[i]) for i in active]
-            states = [self.games[i].state for i in active]
-            batch = BallState(
-                states[0].ids,
-                np.stack([s.pos for s in states]), np.stack([s.vel for s in states]),
-                np.stack([s.spin for s in states]), np.stack([s.motion for s in states]),
-                np.stack([s.pocket for s in states]))
-            g0 = self.games[0]
-            result = simulate_batch(self.table, batch, np.stack([s.as_array() for s in strikes]), 0,
-                                    models=g0.models, params=g0.params, cue=g0.cue, validate=False)
-            for j, i in enumerate(active):
-                outcome = self.games[i].apply(strikes[j], result.result(j))
-                rewards[i] = outcome.reward
-                terms[i] = outcome.terminated
-                truncs[i] = outcome.truncated
-                env_infos[i] = step_info(outcome, power[i], angle[i], clipped[i])
-            pos = np.stack([self.games[i].state.pos for i in active])
-            motion = np.stack([self.games[i].state.motion for i in active])
-            self._obs[active] = self.obs_encoding.encode_batch(pos, motion)
-        for i in range(N):
-            if self._autoreset[i]:
-                env_infos[i] = self._reset_one(i, None, None)
-        infos = _batch_infos(env_infos)
+        step_values = None
+        if rows.size:
+            step_values = self._play(rows, power, angle, clipped, rewards, terms, truncs)
+            self._games_current = False
+        reset_infos = [self._reset_one(i, None, None) for i in resetting.tolist()]
+        infos = self._infos(rows, step_values, resetting, reset_infos)
         self._autoreset = terms | truncs
         return self._obs.copy(), rewards, terms, truncs, infos
+
+    def _play(self, rows, power, angle, clipped, rewards, terms, truncs) -> dict:
+        """One shot on each table of ``rows``: simulate, score, settle, end
+        games, observe; fills ``rewards``, ``terms``, ``truncs`` and returns
+        the step info's values over ``rows`` (arrays, ``_STEP_KEYS``)."""
+        g0 = self._games[0]
+        every = rows.size == self.num_envs  # (the common case: no table resets)
+        if not every:
+            power, angle, clipped = power[rows], angle[rows], clipped[rows]
+        tables = slice(None) if every else rows
+        before = BallState(BALL_IDS, self._pos[tables], self._vel[tables], self._spin[tables], self._motion[tables],
+                           self._pocket[tables])
+        result = simulate_batch(self.table, before, g0.strike_rows(power, angle), _WHITE_ROW,
+                                models=g0.models, params=g0.params, cue=g0.cue, validate=False)
+        after = result.state  # new arrays (simulate_batch copies its input), settled in place
+        scored = score_and_settle(self.table, before.motion, after, result.first_hit, self._white_start[tables],
+                                  g0.params.R)
+        if every:  # the tables are now the batch's arrays
+            self._pos, self._vel, self._spin, self._motion, self._pocket = \
+                after.pos, after.vel, after.spin, after.motion, after.pocket
+        else:
+            self._pos[rows] = after.pos
+            self._vel[rows] = after.vel
+            self._spin[rows] = after.spin
+            self._motion[rows] = after.motion
+            self._pocket[rows] = after.pocket
+        self._shots[tables] += 1
+        self._total[tables] += scored.reward
+        shots, total = self._shots[rows], self._total[rows]  # (copies, for the infos)
+        terminated, truncated = turn_end(scored.reds_left, shots, self.max_shots)
+        self._over[tables] = terminated | truncated
+        rewards[tables] = scored.reward
+        terms[tables] = terminated
+        truncs[tables] = truncated
+        if every:
+            self.obs_encoding.encode_batch(after.pos, after.motion, out=self._obs)
+        else:
+            self._obs[rows] = self.obs_encoding.encode_batch(after.pos, after.motion)
+
+        # the reds potted, as step_info's tuples (only tables that potted one)
+        B = rows.size
+        potted = np.empty(B, dtype=object)
+        potted.fill(())
+        potted_pockets = potted.copy()
+        pocket_ids = self.table.pocket_ids
+        for b in np.flatnonzero(scored.reds_potted).tolist():
+            into = scored.potted_into[b].tolist()
+            reds = [k for k, p in enumerate(into) if p >= 0 and k != _WHITE_ROW]
+            potted[b] = tuple(BALL_IDS[k] for k in reds)
+            potted_pockets[b] = tuple(pocket_ids[into[k]] for k in reds)
+        white_pocket = scored.potted_into[:, _WHITE_ROW]
+        return {
+            "shot": shots,
+            "first_hit": _IDS_OR_NONE[result.first_hit],
+            "hit_red": scored.hit_red,
+            "potted": potted,
+            "potted_pockets": potted_pockets,
+            "white_potted": white_pocket >= 0,
+            "white_pocket": self._pockets_or_none[white_pocket],
+            "cushion_hits": result.cushion_hits.astype(np.int64),
+            "reds_left": scored.reds_left,
+            "total": total,
+            "power": power,
+            "angle": angle,
+            "action_clipped": clipped,
+        }
+
+    def _infos(self, rows, step_values: dict | None, resetting, reset_infos: list[dict]) -> dict:
+        """The step's vector info: what ``VectorEnv._add_info`` builds from
+        ``step_info`` of the tables in ``rows`` and ``reset_info`` of those in
+        ``resetting``, called in sub-env order (keys in order of first
+        appearance, each key's array type set by the first sub-env that has it,
+        ``"_" + key`` the mask)."""
+        N = self.num_envs
+        if rows.size == N:  # (the common case) every sub-env stepped: the arrays as they are
+            out: dict = {}
+            for key in _STEP_KEYS:
+                out[key] = step_values[key]
+                out["_" + key] = np.ones(N, dtype=bool)
+            return out
+        values: dict[str, list] = {}  # key -> [(sub-envs, values over them), ...]
+        parts = []
+        if rows.size:
+            parts.append((rows, step_values, _STEP_KEYS))
+        if resetting.size:
+            parts.append((resetting, {k: np.array([d[k] for d in reset_infos]) for k in _RESET_KEYS}, _RESET_KEYS))
+        parts.sort(key=lambda part: part[0][0])  # the first sub-env decides the key order
+        for envs, vals, keys in parts:
+            for k in keys:
+                values.setdefault(k, []).append((envs, vals[k]))
+        out = {}
+        for key, pieces in values.items():
+            if len(pieces) == 1 and pieces[0][0].size == N:  # every sub-env reset
+                arr = pieces[0][1]
+                mask = np.ones(N, dtype=bool)
+            else:  # a sub-env without the key gets 0 of its number type, or None (object arrays)
+                dtype = pieces[0][1].dtype
+                arr = np.full(N, None if dtype == object else 0, dtype=dtype)
+                mask = np.zeros(N, dtype=bool)
+                for envs, v in pieces:
+                    arr[envs] = v
+                    mask[envs] = True
+            out[key] = arr
+            out["_" + key] = mask
+        return out
 
     def render(self):
         """A tuple of RGB pictures, one per sub-env (``render_mode="rgb_array"``)."""
