@@ -305,6 +305,23 @@ def test_vector_env_takes_back_changed_games():
     assert vec.games[1].shots == 1 and vec.games[0].shots == 2
 
 
+def test_vector_env_render_and_finished_game():
+    vec = PoolVectorEnv(2, render_mode="rgb_array", render_width=128, layout="random")
+    vec.reset(seed=4)
+    vec.step(np.full((2, 3), 0.7, np.float32))
+    frames = vec.render()
+    assert len(frames) == 2 and frames[0].shape == (64, 128, 3) and frames[0].dtype == np.uint8
+    view = TopView("pool-7ft", 128, antialias=True)
+    for frame, g in zip(frames, vec.games):
+        np.testing.assert_array_equal(frame, view.render_rgb(g.state))
+    assert PoolVectorEnv(2).render() is None  # no render_mode
+    # a game that is over and not being reset cannot be played on
+    g = vec.games[1]
+    g.resume(g.state, g.max_shots, g.total)
+    with pytest.raises(RuntimeError, match=r"sub-env 1 .*call reset\(\) first"):
+        vec.step(np.full((2, 3), 0.5, np.float32))
+
+
 def test_vector_env_equals_independent_single_envs():
     """Sub-env i equals a PoolEnv reset with seed + i, stepping it by hand."""
     N, seed = 3, 20

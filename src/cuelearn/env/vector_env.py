@@ -56,9 +56,10 @@ __all__ = ["PoolVectorEnv"]
 _WHITE_ROW = BALL_IDS.index(WHITE)
 # Ball id of each row, with None last, so that row -1 (no ball) gives None.
 _IDS_OR_NONE = np.array(list(BALL_IDS) + [None], dtype=object)
-# The keys of pool_env.step_info and reset_info in their order; the values
-# come from _step_values and _reset_values. (tests/test_env.py compares the
-# whole infos with a SyncVectorEnv of single envs, which build these dicts.)
+# The keys of pool_env.step_info and reset_info, in their order; the values
+# come from _play and reset_info. (tests/test_env.py compares the whole infos,
+# key order included, with a SyncVectorEnv of single envs, which build them
+# with step_info.)
 _STEP_KEYS = ("shot", "first_hit", "hit_red", "potted", "potted_pockets", "white_potted", "white_pocket",
               "cushion_hits", "reds_left", "total", "power", "angle", "action_clipped")
 _RESET_KEYS = ("shot", "reds_left", "total")
