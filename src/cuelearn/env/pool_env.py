@@ -49,7 +49,9 @@ def resolve_layout(spec, table, np_random: np.random.Generator, params: BallPara
 
 
 def step_info(outcome: TurnOutcome, power: float, angle: float, clipped: bool) -> dict[str, Any]:
-    """The ``info`` dict of a step (shared by the single and the vector env)."""
+    """The ``info`` dict of a step. (The vector env builds the same values as
+    arrays over its tables, ``PoolVectorEnv._play``; a change here needs one
+    there, which ``tests/test_env.py`` would catch.)"""
     return {
         "shot": outcome.shot,
         "first_hit": outcome.first_hit,

@@ -19,10 +19,11 @@ handling each table's result as Python objects (a ``ShotResult``, a
 stacked arrays (positions (N, 16, 2), velocities, spins, motion codes,
 pockets; shots and scores (N,)), which go to ``simulate_batch`` and the rules
 kernel as they are, and the infos are built as arrays directly, with the
-contents, dtypes and ``_key`` masks that ``VectorEnv._add_info`` gives the
-single env's ``step_info`` and ``reset_info`` dicts. Only the rare cases run
-per-table Python: a reset (the layout code), a table whose settling needs
-the general placement (``rules.settle``), the tuple of reds potted.
+contents, dtypes, key order and ``_key`` masks that ``VectorEnv._add_info``
+gives the single env's ``step_info`` and ``reset_info`` dicts. Only the rare
+cases run per-table Python: a reset (the layout code), a table whose
+settling needs the general placement (``rules.settle``'s), the tuples of
+reds potted.
 
 ``games`` still hands out one ``PoolGame`` per table (``render()`` and the
 experiments use them): reading it brings the games up to date with the
