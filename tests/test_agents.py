@@ -302,6 +302,18 @@ def test_replay_of_every_target_in_minibatches():
         Reinforcement(learner, "positive", replay_targets="some")
 
 
+def test_replay_of_the_experts_targets_only():
+    learner = _FakeLearner()
+    rl = Reinforcement(learner, "negative-neutral", expert=_SpyExpert(), replay_size=8, replay_steps=1,
+                       replay_targets="expert", replay_batch=2, rng=np.random.default_rng(0))
+    balls = Balls(np.array([0.5, 0.5]), np.full((15, 2), 0.3), np.ones(15, bool), T7.width, T7.length)
+    for k, r in enumerate([0.5, 0.0, -8.0, 10.0, 0.0]):
+        rl.learn(np.full(75, k / 10), np.array([k / 10, 0.5, 0.5]), r, balls)
+    assert rl.replay_count == 3  # the three expert targets, not the two positive shots
+    # online steps on every shot; a replay step after the 2nd and 3rd expert target
+    assert [len(b) for b in learner.batches] == [1, 1, 1, 2, 1, 1, 2]
+
+
 def test_symmetry_learns_each_target_with_its_three_mirrors():
     from cuelearn.agents.symmetry import MIRRORS, mirror_actions, mirror_observations
 

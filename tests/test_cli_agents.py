@@ -110,10 +110,12 @@ def test_ctrl_c_checkpoints_and_resume_finishes(tmp_path):
 
 def test_demo_writes_the_report_with_plots_and_a_gif(tmp_path, capsys):
     rep = tmp_path / "report"
-    assert main(["demo", "--shots", "64", "--games", "2", "--out", str(rep), "--runs", str(tmp_path / "demo"),
-                 "--no-progress"]) == 0
+    assert main(["demo", "--shots", "64", "--strong-shots", "64", "--games", "2", "--out", str(rep),
+                 "--runs", str(tmp_path / "demo"), "--no-progress"]) == 0
     text = (rep / "REPORT.md").read_text()
     assert "## Demo" in text and "random" in text and "expert" in text and "demo_game.gif" in text
-    for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif"):
+    assert "cuelearn preset (64 shots)" in text
+    assert json.loads((tmp_path / "demo-cuelearn" / "config.json").read_text())["symmetry"] is True
+    for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif", "demo_cuelearn_learning_curve.png"):
         assert (rep / "figures" / name).stat().st_size > 1000, name
     assert (rep / "figures" / "demo_game.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")

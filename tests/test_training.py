@@ -61,13 +61,89 @@ def test_short_run_pots_the_white_less_than_the_random_player(ci_run):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known shortfall, strict so that a fix shows up: the issue asks for a higher mean reward than the random player's after a CI-sized run; the paper's "
-    "method does not get there: measured -0.12 [-0.23, -0.04] vs -0.18 [-0.35, 0.00] per shot (5,000 shots, 48 games), and no length "
-    "from 5,000 to 40,000 shots beat random reliably. See docs/players.md, 'What a short run learns'."))
-def test_short_run_scores_more_than_the_random_player(ci_run):
+    "the paper's configuration alone (sigmoid network, online steps only) does not out-score the random player after a "
+    "CI-sized run: measured -0.12 [-0.23, -0.04] vs -0.18 [-0.35, 0.00] per shot (5,000 shots, 48 games), and no length "
+    "from 5,000 to 40,000 shots beat random reliably; the cuelearn preset does (test_cuelearn_preset_*). Strict, so "
+    "that a change that makes the paper's configuration pass shows up. See docs/players.md."))
+def test_paper_configuration_scores_more_than_the_random_player(ci_run):
     _, _, trained, random_ = ci_run
     t, r = trained.metrics["mean_reward"], random_.metrics["mean_reward"]
     assert t["mean"] >= r["mean"] + REWARD_MARGIN, (t, r)
+
+
+# The issue's behavioural test proper: a CI-sized run of the cuelearn preset
+# (the paper's negative-neutral scheme and network with the additions of
+# docs/players.md, "A player that beats the random player"), about 45 s here.
+# Measured on this machine (evaluation seed 0): trained 30,000 shots, seed 0,
+# 64 games: +0.03 [-0.01, +0.07] per shot, white potted 6.1% [5.6, 6.5];
+# seed 3: +0.06 [+0.02, +0.10], 5.7%; random, 200 games: -0.28 [-0.36, -0.18],
+# 21.4% [20.8, 22.0]. The random player's reward varies most (per-game SD
+# ~0.66, so 200 of its short games, ~22,000 shots, for a standard error of
+# ~0.05); the trained player's 64 games give ~0.02, and training seeds moved
+# its mean by ~0.03. The reward margin (0.15) sits ~2 standard errors of the
+# difference below the measured ~0.3, and the 95% intervals must not touch;
+# the white margin (10 points) is more than 10 standard errors below the
+# measured 15.
+STRONG_SHOTS = 30000
+STRONG_EVAL_GAMES = 64
+RANDOM_EVAL_GAMES = 200
+STRONG_REWARD_MARGIN = 0.15
+STRONG_WHITE_MARGIN = 0.10
+
+
+@pytest.fixture(scope="module")
+def strong_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "cuelearn"
+    meta = Trainer(TrainConfig.preset("cuelearn", shots=STRONG_SHOTS, seed=0), out).run(progress=False)
+    net, st = make_player(str(out))
+    trained = evaluate_player(net, games=STRONG_EVAL_GAMES, seed=0, layouts="random", settings=st)
+    rnd, _ = make_player("random")
+    random_ = evaluate_player(rnd, games=RANDOM_EVAL_GAMES, seed=0, layouts="random")
+    return out, meta, trained, random_, st
+
+
+def test_cuelearn_preset_scores_more_than_the_random_player(strong_run):
+    _, meta, trained, random_, st = strong_run
+    t, r = trained.metrics["mean_reward"], random_.metrics["mean_reward"]
+    assert t["mean"] >= r["mean"] + STRONG_REWARD_MARGIN, (t, r)
+    assert t["ci95"][0] > r["ci95"][1], (t, r)
+    assert meta["shots"] >= STRONG_SHOTS and trained.settings["layouts"] == "random"
+    assert st["confidence"] > 0.5  # it plays its own output, not the exploration noise
+
+
+def test_cuelearn_preset_pots_the_white_less_than_the_random_player(strong_run):
+    _, _, trained, random_, _ = strong_run
+    t, r = trained.metrics["white_potted_rate"], random_.metrics["white_potted_rate"]
+    assert t["mean"] <= r["mean"] - STRONG_WHITE_MARGIN, (t, r)
+    assert t["ci95"][1] < r["ci95"][0], (t, r)
+
+
+def test_cuelearn_preset_learned_to_aim(strong_run):
+    """Behaviour beyond the score: on held-out layouts its shots head for a red
+    far more often than an untrained network of the same configuration."""
+    from cuelearn.agents.expert import Expert, balls_from_state
+    from cuelearn.agents.network import Learner
+    from cuelearn.env import ObservationEncoding
+    from cuelearn.game import random_layout
+
+    out, _, _, _, _ = strong_run
+    trained, _ = load_weights(out)
+    untrained = Learner(trained.config)
+    enc, expert = ObservationEncoding("tuples"), Expert(prefer_clear=False)
+    obs, want = [], []
+    for k in range(300):
+        state = random_layout(10**9 + 7 * 10**6 + k).to_state()  # held out: evaluation-range seeds
+        obs.append(enc.encode(state))
+        want.append(expert.action(balls_from_state(state, enc.table), "angle")[1] * 2 * np.pi)
+    obs, want = np.array(obs), np.array(want)
+
+    def median_error_deg(learner):
+        y = learner.predict(obs)
+        got = np.arctan2(2 * y[:, 2] - 1, 2 * y[:, 1] - 1)
+        return float(np.degrees(np.median(np.abs((got - want + np.pi) % (2 * np.pi) - np.pi))))
+
+    trained_err, untrained_err = median_error_deg(trained), median_error_deg(untrained)
+    assert trained_err < 20 and untrained_err > 45, (trained_err, untrained_err)  # measured 6 and 71
 
 
 def test_run_folder_logs_and_plots(ci_run):

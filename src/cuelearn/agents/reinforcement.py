@@ -22,7 +22,10 @@ default as in the paper:
   uniformly from the buffer;
 * ``replay_targets="all"``: every target (the positive shots and the
   expert's) goes to the buffer, and ``replay_steps`` steps follow every
-  online update.
+  online update;
+* ``replay_targets="expert"``: only the expert's targets go to the buffer,
+  and ``replay_steps`` steps follow each of them (the online steps on
+  positive shots stay as they are).
 
 Each replay step is one back-propagation step on ``replay_batch`` samples
 drawn uniformly from the buffer (their squared errors summed, as
@@ -31,7 +34,9 @@ order, many in a row from nearly the same table, and one pass over them in
 that order forgets what earlier tables taught. Imitating the expert on the
 game states of a 40,000-shot run, one online pass reached a median aiming
 error of 37 degrees; the same pass with one replayed minibatch of 32 after
-every sample, 19 degrees (docs/players.md).
+every sample, 19 degrees (docs/players.md). Why "expert": a positive
+target of a confident player is its own output plus a little noise, which
+teaches it little; replaying it dilutes the expert's corrections.
 
 Optional mirrors (``symmetry=True``, ``agents.symmetry``): every target is
 learned together with its three mirror images through the table's centre
@@ -51,7 +56,7 @@ from .symmetry import with_mirrors
 __all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement"]
 
 METHODS: tuple[str, ...] = ("positive", "negative", "negative-neutral")
-REPLAY_TARGETS: tuple[str, ...] = ("positive", "all")  # which targets the replay buffer keeps
+REPLAY_TARGETS: tuple[str, ...] = ("positive", "all", "expert")  # which targets the replay buffer keeps
 
 
 def target_source(method: str, reward: float) -> str | None:
@@ -132,7 +137,7 @@ class Reinforcement:
             samples, targets = np.asarray(obs)[None], np.asarray(target, dtype=np.float64).reshape(1, -1)
         loss = self.learner.step(samples, targets)
         replayed = 0
-        if self.replay_size > 0 and (source == "played" or self.replay_targets == "all"):
+        if self.replay_size > 0 and (self.replay_targets == "all" or (source == "played") == (self.replay_targets == "positive")):
             for o, t in zip(samples, targets):
                 self._store(o, t)
             replayed = self._replay()

@@ -1,12 +1,14 @@
-"""``cuelearn demo`` (``make demo``): train the paper's best configuration,
-evaluate it against the random and expert players, write the report.
+"""``cuelearn demo`` (``make demo``): train the paper's best configuration
+and cuelearn's stronger preset, evaluate them against the random and expert
+players, write the report.
 
-    cuelearn demo [--shots 5000] [--out report] [--runs runs/demo]
+    cuelearn demo [--shots 5000] [--strong-shots 30000] [--out report] [--runs runs/demo]
 
 Trains tuples-in / vector-out, 75-150-100-20-3, negative reinforcement for
-5,000 shots on 16 tables, evaluates it and both baselines on held-out random
-layouts, and writes ``report/REPORT.md`` (demo section) with plots and a GIF
-of one game. A few minutes on 2 cores.
+5,000 shots on 16 tables, and the ``cuelearn`` preset (``runs/demo-cuelearn``)
+for 30,000; evaluates them and both baselines on held-out random layouts,
+and writes ``report/REPORT.md`` (demo section) with plots and a GIF of one
+game. About two minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import argparse
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shots", type=int, default=5000, help="training shots (default 5000)")
+    p.add_argument("--strong-shots", type=int, default=30000,
+                   help="training shots of the cuelearn preset trained beside it (default 30000; 0: skip)")
     p.add_argument("--games", type=int, default=32, help="held-out evaluation games per player (default 32)")
     p.add_argument("--out", default="report", help="report folder (default report)")
     p.add_argument("--runs", default="runs/demo", help="training run folder (default runs/demo; replaced)")
@@ -33,8 +37,10 @@ def run(args) -> int:
 
     if args.shots < 1 or args.games < 1:
         raise UserError("--shots and --games must be at least 1")
+    if args.strong_shots < 0:
+        raise UserError("--strong-shots must be 0 (skip) or more")
     t0 = time.perf_counter()
     path = run_demo(shots=args.shots, out=args.out, runs=args.runs, games=args.games, seed=args.seed,
-                    progress=not args.no_progress, gif=not args.no_gif)
+                    progress=not args.no_progress, gif=not args.no_gif, strong_shots=args.strong_shots)
     print(f"report written: {path} ({time.perf_counter() - t0:.0f} s)")
     return 0

@@ -26,44 +26,70 @@ def _hidden(text: str) -> tuple[int, ...]:
     return sizes
 
 
+# Flags that set a TrainConfig field: (flag, field, type or None for a switch,
+# help). Their argparse default is None, so only the flags given override the
+# preset (``--preset``, default "paper": the TrainConfig defaults).
+_CONFIG_FLAGS: tuple[tuple[str, str, object, str], ...] = (
+    ("--method", "method", METHODS, "reinforcement scheme (paper preset: positive)"),
+    ("--seed", "seed", int, "training seed: network, noise and layouts (default 0)"),
+    ("--num-envs", "num_envs", int, "tables played side by side (default 16)"),
+    ("--observation", "observation", ("tuples", "positions", "gray", "bgr"), "input encoding (default tuples)"),
+    ("--action", "action", ("vector", "angle"), "output encoding (default vector)"),
+    ("--layout", "layout", ("random", "rack"), "how each game starts: seeded random layouts (default) or the rack"),
+    ("--table", "table", str, "table preset (default pool-7ft)"),
+    ("--max-shots", "max_shots", int, "shot limit of a game (default 300)"),
+    ("--hidden", "hidden", _hidden, "hidden layer sizes (default 150,100,20)"),
+    ("--learning-rate", "learning_rate", float, "eta (paper: 0.2-0.8; paper preset 0.2, cuelearn 0.02)"),
+    ("--momentum", "momentum", float, "alpha (paper: 0.6-1; default 0.6)"),
+    ("--activation", "activation", ("sigmoid", "tanh"), "hidden-layer activation (paper preset: sigmoid)"),
+    ("--rank", "rank", float, "skill spread in tournament-noise units (default 0)"),
+    ("--target-success", "target_success", float, "success rate at which confidence stops growing (default 0.2)"),
+    ("--confidence-step", "confidence_step", float, "confidence change per shot (paper preset 0.01, cuelearn 0.05)"),
+    ("--arrive-speed", "arrive_speed", float, "the expert's speed (m/s) of the white at its red "
+                                              "(paper preset 1, cuelearn 0.5)"),
+    ("--expert-any-red", "expert_prefer_clear", None, "the expert aims at the first red on the table even when "
+                                                      "another ball is in the way (cuelearn preset)"),
+    ("--replay", "replay_size", int, "replay buffer size (default 0: off)"),
+    ("--replay-steps", "replay_steps", int, "replay steps after each stored target (default 1)"),
+    ("--replay-targets", "replay_targets", ("positive", "all", "expert"),
+     "what the replay buffer keeps: positive shots (paper preset), every target, or the expert's (cuelearn)"),
+    ("--replay-batch", "replay_batch", int, "samples per replay step (paper preset 1, cuelearn 32)"),
+    ("--symmetry", "symmetry", None, "learn every target with its three mirror images through the table's "
+                                     "centre lines (cuelearn preset)"),
+    ("--checkpoint-every", "checkpoint_every", int, "shots between checkpoints (default 500)"),
+)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--method", choices=METHODS, default="positive", help="reinforcement scheme (default positive)")
+    from ..experiments.train import PRESETS
+
+    p.add_argument("--preset", choices=tuple(PRESETS), default="paper",
+                   help="starting configuration: the paper's (default) or cuelearn's stronger one; "
+                        "the flags below override it")
     p.add_argument("--shots", type=int, default=None,
                    help="shots to train for (default 5000; with --resume: a new total, default the run's own)")
-    p.add_argument("--seed", type=int, default=0, help="training seed: network, noise and layouts (default 0)")
     p.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
-    p.add_argument("--num-envs", type=int, default=16, help="tables played side by side (default 16)")
-    p.add_argument("--observation", choices=("tuples", "positions", "gray", "bgr"), default="tuples")
-    p.add_argument("--action", choices=("vector", "angle"), default="vector")
-    p.add_argument("--layout", choices=("random", "rack"), default="random",
-                   help="how each game starts: seeded random layouts (default) or the rack")
-    p.add_argument("--table", default="pool-7ft")
-    p.add_argument("--max-shots", type=int, default=300, help="shot limit of a game (default 300)")
-    p.add_argument("--hidden", type=_hidden, default=(150, 100, 20), help="hidden layer sizes (default 150,100,20)")
-    p.add_argument("--learning-rate", type=float, default=0.2, help="eta (paper: 0.2-0.8; default 0.2)")
-    p.add_argument("--momentum", type=float, default=0.6, help="alpha (paper: 0.6-1; default 0.6)")
-    p.add_argument("--activation", choices=("sigmoid", "tanh"), default="sigmoid",
-                   help="hidden-layer activation: the paper's sigmoid (default) or tanh")
-    p.add_argument("--rank", type=float, default=0.0, help="skill spread in tournament-noise units (default 0)")
-    p.add_argument("--target-success", type=float, default=0.2,
-                   help="success rate at which confidence stops growing (default 0.2)")
-    p.add_argument("--replay", type=int, default=0, help="replay buffer of past positive shots (default 0: off)")
-    p.add_argument("--replay-steps", type=int, default=1,
-                   help="replay steps after each stored target (default 1)")
-    p.add_argument("--arrive-speed", type=float, default=1.0,
-                   help="the expert's speed (m/s) of the white at its red (default 1)")
-    p.add_argument("--expert-any-red", action="store_true",
-                   help="the expert aims at the first red on the table even when another ball is in the way "
-                        "(default: the first red with a clear path)")
-    p.add_argument("--replay-targets", choices=("positive", "all"), default="positive",
-                   help="what the replay buffer keeps: positive shots (default) or every target, the expert's too")
-    p.add_argument("--symmetry", action="store_true",
-                   help="learn every target with its three mirror images through the table's centre lines")
-    p.add_argument("--replay-batch", type=int, default=1, help="samples per replay step (default 1)")
-    p.add_argument("--checkpoint-every", type=int, default=500, help="shots between checkpoints (default 500)")
+    for flag, field, kind, help_ in _CONFIG_FLAGS:
+        if kind is None:
+            p.add_argument(flag, dest=field, action="store_true", default=None, help=help_)
+        elif isinstance(kind, tuple):
+            p.add_argument(flag, dest=field, choices=kind, default=None, help=help_)
+        else:
+            p.add_argument(flag, dest=field, type=kind, default=None, help=help_)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the run's metadata as one JSON object")
+
+
+def config_from_args(args):
+    """The TrainConfig of a new run: the preset, then the flags given."""
+    from ..experiments.train import TrainConfig
+
+    given = {field: getattr(args, field) for _, field, _, _ in _CONFIG_FLAGS if getattr(args, field) is not None}
+    if "expert_prefer_clear" in given:  # the switch says the opposite
+        given["expert_prefer_clear"] = not given["expert_prefer_clear"]
+    given["shots"] = 5000 if args.shots is None else args.shots
+    return TrainConfig.preset(args.preset, **given)
 
 
 def run(args) -> int:
@@ -81,15 +107,7 @@ def run(args) -> int:
         else:
             if (out / "checkpoint.safetensors").exists():
                 raise UserError(f"{out} already holds a training run; add --resume to continue it or choose another --out")
-            cfg = TrainConfig(method=args.method, shots=5000 if args.shots is None else args.shots, seed=args.seed, num_envs=args.num_envs,
-                              observation=args.observation, action=args.action, layout=args.layout,
-                              table=args.table, max_shots=args.max_shots, hidden=args.hidden,
-                              learning_rate=args.learning_rate, momentum=args.momentum, activation=args.activation,
-                              rank=args.rank, arrive_speed=args.arrive_speed,
-                              expert_prefer_clear=not args.expert_any_red,
-                              target_success=args.target_success, replay_size=args.replay,
-                              replay_steps=args.replay_steps, replay_targets=args.replay_targets,
-                              replay_batch=args.replay_batch, symmetry=args.symmetry, checkpoint_every=args.checkpoint_every)
+            cfg = config_from_args(args)
             trainer = Trainer(cfg, out)
     except FileNotFoundError as exc:
         raise UserError(f"{exc}; start it without --resume") from None

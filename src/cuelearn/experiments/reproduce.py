@@ -380,17 +380,20 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
 
 
 def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", games: int = 32, seed: int = 0,
-             progress: bool = True, gif: bool = True) -> Path:
-    """Train the paper's best configuration, evaluate it beside the baselines,
-    write the demo section of the report (plots, GIF)."""
+             progress: bool = True, gif: bool = True, strong_shots: int = 30000) -> Path:
+    """Train the paper's best configuration (and, unless ``strong_shots`` is 0,
+    the ``cuelearn`` preset), evaluate them beside the baselines, write the
+    demo section of the report (plots, GIF)."""
     from .plots import plot_run
 
     out_p = Path(out)
     figs = out_p / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     run = Path(runs)
-    if run.exists():
-        shutil.rmtree(run)
+    strong = run.with_name(run.name + "-cuelearn")
+    for folder in (run, strong):
+        if folder.exists():
+            shutil.rmtree(folder)
     cfg = TrainConfig(method="negative", shots=int(shots), seed=int(seed), num_envs=16, layout="random")
     t0 = time.perf_counter()
     meta = Trainer(cfg, run).run(progress=progress)
@@ -398,22 +401,51 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
     plot_run(run)
     for name in ("learning_curve.png", "fig4_games.png"):
         shutil.copyfile(run / name, figs / f"demo_{name}")
+    strong_meta, strong_cfg, t_strong = None, None, 0.0
+    if strong_shots > 0:
+        strong_cfg = TrainConfig.preset("cuelearn", shots=int(strong_shots), seed=int(seed))
+        t0 = time.perf_counter()
+        strong_meta = Trainer(strong_cfg, strong).run(progress=progress)
+        t_strong = time.perf_counter() - t0
+        plot_run(strong)
+        shutil.copyfile(strong / "learning_curve.png", figs / "demo_cuelearn_learning_curve.png")
     evals = {}
-    for spec, label in ((str(run), "trained network (negative, 5,000 shots)" if shots == 5000 else
-                         f"trained network (negative, {shots} shots)"), ("random", "random"), ("expert", "expert")):
+    players = [(str(run), f"trained network, paper's configuration (negative, {shots:,} shots)")]
+    if strong_meta is not None:
+        players.append((str(strong), f"trained network, cuelearn preset ({strong_shots:,} shots)"))
+    for spec, label in players + [("random", "random"), ("expert", "expert")]:
         evals[label] = _evaluate(spec, games, seed=seed)
     greedy = _evaluate(str(run), games, seed=seed, greedy=True)
     gif_line = ""
     if gif:
+        shown = strong if strong_meta is not None else run
         try:
-            n, total = _demo_gif(run, figs / "demo_game.gif", seed=seed)
-            gif_line = (f"\n![one game](figures/demo_game.gif)\n\nOne game of the trained player on a held-out "
+            n, total = _demo_gif(shown, figs / "demo_game.gif", seed=seed)
+            gif_line = (f"\n![one game](figures/demo_game.gif)\n\nOne game of the trained player "
+                        f"({'cuelearn preset' if shown == strong else 'paper configuration'}) on a held-out "
                         f"random layout, limited to 20 shots ({n} frames, 2x speed); it scored {total:+g}.\n")
         except Exception as exc:  # the GIF is a nicety; never lose the report for it
             gif_line = f"\n(GIF not written: {exc})\n"
     s = meta["summary"]
-    ev_rows = [_eval_row(k, v) for k, v in evals.items()] + [_eval_row("trained network, greedy (no noise)", greedy)]
+    ev_rows = [_eval_row(k, v) for k, v in evals.items()] + \
+        [_eval_row("paper's configuration, greedy (no noise)", greedy)]
     eval_sps = sum(r.shots for r in evals.values()) / max(1e-9, sum(r.seconds for r in evals.values()))
+    strong_text = ""
+    if strong_meta is not None:
+        ss = strong_meta["summary"]
+        strong_text = f"""
+The cuelearn preset (`cuelearn train --preset cuelearn`, see docs/players.md):
+the paper's negative-neutral scheme and network with tanh hidden layers,
+learning rate {strong_cfg.learning_rate}, replay of the expert's targets in minibatches of
+{strong_cfg.replay_batch}, every target learned with its three mirror images, an expert that
+keeps to the first red on the table and brings the white to it at
+{strong_cfg.arrive_speed} m/s, confidence step {strong_cfg.confidence_step}: {strong_meta['shots']} shots on
+{strong_cfg.num_envs} tables, wall time {t_strong:.1f} s. During training: reward
+{ss['mean_reward']:+.2f} per shot, white potted {100 * ss['white_potted_rate']:.1f}%, no red hit
+{100 * ss['no_hit_rate']:.1f}%.
+
+![learning curve, cuelearn preset](figures/demo_cuelearn_learning_curve.png)
+"""
     text = f"""## Demo: the paper's best configuration
 
 Command: `cuelearn demo` (what `make demo` runs). Machine: {machine_line()}.
@@ -437,6 +469,7 @@ game-level bootstrap. The network plays as the paper's player: shots drawn
 about its output, spread from its confidence, which follows its rule during
 the game (weights frozen). Evaluation speed {eval_sps:.0f} shots/s.
 
+{strong_text}
 {md_table(EVAL_HEADERS, ev_rows)}
 {gif_line}"""
     return write_section(out_p, "demo", text)

@@ -62,7 +62,7 @@ from ..agents.reinforcement import METHODS, Reinforcement
 from .common import TRAIN_SEED_LIMIT, balls_of_tables, done_reset, make_vector_env, observe_tables, restore_tables, \
     snapshot_tables
 
-__all__ = ["TrainConfig", "Trainer", "train", "SHOT_FIELDS", "GAME_FIELDS", "run_summary"]
+__all__ = ["TrainConfig", "Trainer", "train", "SHOT_FIELDS", "GAME_FIELDS", "run_summary", "PRESETS"]
 
 SHOT_FIELDS = ("shot", "table", "game", "game_shot", "power", "angle", "mean_power", "mean_angle", "reward",
                "first_hit", "hit_red", "reds_potted", "white_potted", "target", "loss", "confidence")
@@ -75,7 +75,7 @@ ACTION_CHOICES = ("vector", "angle")
 
 @dataclass
 class TrainConfig:
-    """A training run. Defaults: the paper's best configuration (tuples in,
+    """A training run (``TrainConfig.preset`` builds one from ``PRESETS``). Defaults: the paper's best configuration (tuples in,
     vector out, 150-100-20 sigmoid network), positive reinforcement, games
     from seeded random layouts (``layout="rack"`` for the paper's racked
     start; evaluation is on held-out random layouts, see ``common``)."""
@@ -135,6 +135,13 @@ class TrainConfig:
         return d
 
     @classmethod
+    def preset(cls, name: str = "paper", **overrides) -> "TrainConfig":
+        """The configuration ``PRESETS[name]``, with ``overrides`` on top."""
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+        return cls.from_dict({**PRESETS[name], **overrides})
+
+    @classmethod
     def from_dict(cls, d: dict) -> "TrainConfig":
         unknown = set(d) - set(cls.__dataclass_fields__)
         if unknown:
@@ -155,6 +162,23 @@ class TrainConfig:
                 "confidence_step": self.confidence_step, "target_success": self.target_success,
                 "arrive_speed": self.arrive_speed, "expert_choice": self.expert_choice,
                 "expert_prefer_clear": self.expert_prefer_clear}
+
+
+# Named configurations. "paper": the paper's best configuration as it
+# describes it (the TrainConfig defaults; the method is chosen per run).
+# "cuelearn": the paper's negative-neutral scheme with what made it learn to
+# aim within a CI-sized run (docs/players.md, "A player that beats the random
+# player"): tanh hidden layers, replay of the expert's targets in minibatches, the
+# table's mirror images, an expert that keeps to the first red on the table
+# and arrives softly (0.5 m/s), and a confidence that follows success five
+# times faster (so a frozen player that keeps failing widens its spread
+# within a few shots instead of a few dozen).
+PRESETS: dict[str, dict] = {
+    "paper": {},
+    "cuelearn": dict(method="negative-neutral", activation="tanh", learning_rate=0.02, replay_size=20000,
+                     replay_targets="expert", replay_batch=32, symmetry=True, expert_prefer_clear=False,
+                     arrive_speed=0.5, confidence_step=0.05),
+}
 
 
 def run_summary(shots: list[dict] | None = None, games: list[dict] | None = None, num_envs: int = 1) -> dict:
