@@ -20,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shots", type=int, default=5000, help="training shots (default 5000)")
     p.add_argument("--strong-shots", type=int, default=30000,
                    help="training shots of the cuelearn preset trained beside it (default 30000; 0: skip)")
-    p.add_argument("--games", type=int, default=32, help="held-out evaluation games per player (default 32)")
+    p.add_argument("--games", type=int, default=64, help="held-out evaluation games per player (default 64)")
     p.add_argument("--out", default="report", help="report folder (default report)")
     p.add_argument("--runs", default="runs/demo", help="training run folder (default runs/demo; replaced)")
     p.add_argument("--seed", type=int, default=0)
