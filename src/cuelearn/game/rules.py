@@ -119,16 +119,17 @@ def _stop_and_check(pos, vel, spin, motion, R, width, length, overlap_d2) -> boo
 
 
 @njit(cache=True)
-def _spot_free(x, y, pos, others, R, width, length, free_d2) -> bool:
-    """(x, y) is on the cloth and at least 2R + PLACE_GAP (``free_d2`` squared)
-    from every ball ``k`` with ``others[k]``."""
+def _spot_free(x, y, pos, others, R, width, length, min_d2) -> bool:
+    """(x, y) is on the cloth and no closer than ``sqrt(min_d2)`` to any ball
+    ``k`` with ``others[k]`` (``_limits``: the overlap distance to check a
+    ball where it lies, 2R + PLACE_GAP to place one)."""
     if not (R <= x <= width - R and R <= y <= length - R):
         return False
     for k in range(pos.shape[0]):
         if others[k]:
             dx = pos[k, 0] - x
             dy = pos[k, 1] - y
-            if dx * dx + dy * dy < free_d2:
+            if dx * dx + dy * dy < min_d2:
                 return False
     return True
 
@@ -206,15 +207,9 @@ def _next_to_place(pos, motion, order, start, settled, white, R, width, length, 
             if k == white:
                 return j
             continue
-        x, y = pos[k, 0], pos[k, 1]
-        if not (R <= x <= width - R and R <= y <= length - R):
+        # off the cloth, or overlapping a ball already settled (k itself is not yet)
+        if not _spot_free(pos[k, 0], pos[k, 1], pos, settled, R, width, length, overlap_d2):
             return j
-        for m in range(pos.shape[0]):
-            if settled[m]:
-                dx = pos[m, 0] - x
-                dy = pos[m, 1] - y
-                if dx * dx + dy * dy < overlap_d2:
-                    return j
         settled[k] = True
     return order.shape[0]
 
