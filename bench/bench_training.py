@@ -1,6 +1,6 @@
 """Training and evaluation throughput of the paper's player.
 
-    .venv/bin/python bench/bench_training.py [--shots 5000] [--envs 1,16,64] [--json out.json]
+    .venv/bin/python bench/bench_training.py [--shots 5000] [--envs 1,16,64] [--preset paper|cuelearn] [--json out.json]
 
 Training: the paper's configuration (tuples in, vector out,
 75-150-100-20-3, one back-propagation step per learned shot) with negative
@@ -11,6 +11,9 @@ warm), the loop's shots/s, and where the loop's time goes (simulation +
 rules, network forward, learning). Evaluation: the trained network, the
 random and the expert player on held-out random layouts, shots/s.
 Target (issue 4): 5,000 training shots in <= 60 s wall on 2 cores.
+``--preset cuelearn`` measures the cuelearn preset instead (negative-neutral,
+four mirrored samples per online step, one replayed minibatch of 32 after
+each expert target).
 """
 
 from __future__ import annotations
@@ -24,13 +27,17 @@ import tempfile
 import time
 
 
-def bench_train(shots: int, envs: int, root: str) -> dict:
+def bench_train(shots: int, envs: int, root: str, preset: str = "paper") -> dict:
     from cuelearn.experiments.train import TrainConfig, Trainer
 
     out = os.path.join(root, f"train-{envs}")
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    trainer = Trainer(TrainConfig(method="negative", shots=shots, num_envs=envs, seed=0), out)
+    if preset == "paper":
+        cfg = TrainConfig(method="negative", shots=shots, num_envs=envs, seed=0)
+    else:
+        cfg = TrainConfig.preset(preset, shots=shots, num_envs=envs, seed=0)
+    trainer = Trainer(cfg, out)
     # time the parts of the loop: wrap the env step and the learner's calls
     parts = {"env_step": 0.0, "forward": 0.0, "learn": 0.0}
     env, learner = trainer.env, trainer.learner
@@ -74,6 +81,7 @@ def main() -> None:
     ap.add_argument("--shots", type=int, default=5000)
     ap.add_argument("--envs", default="1,16,64")
     ap.add_argument("--eval-games", type=int, default=32)
+    ap.add_argument("--preset", choices=("paper", "cuelearn"), default="paper")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     import torch
@@ -86,7 +94,7 @@ def main() -> None:
     result = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
               "train": [], "eval": []}
     for n in (int(x) for x in args.envs.split(",")):
-        r = bench_train(args.shots, n, root)
+        r = bench_train(args.shots, n, root, args.preset)
         result["train"].append(r)
         print(json.dumps(r), flush=True)
     best = max(result["train"], key=lambda r: r["tables"])
