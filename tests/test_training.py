@@ -187,6 +187,19 @@ def test_stop_and_resume_continue_the_same_run(tmp_path):
         assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
 
 
+def test_resume_restores_the_cuelearn_presets_replay_buffer(tmp_path):
+    """The preset's replay buffer of mirrored expert targets is part of the
+    checkpoint: a stopped and resumed run equals an uninterrupted one."""
+    cfg = dict(shots=960, num_envs=8, checkpoint_every=160, seed=4, replay_size=500)
+    Trainer(TrainConfig.preset("cuelearn", **cfg), tmp_path / "a").run(progress=False)
+    stopped = Trainer(TrainConfig.preset("cuelearn", **cfg), tmp_path / "b").run(progress=False, stop_after=480)
+    assert not stopped["finished"]
+    meta = Trainer(None, tmp_path / "b", resume=True).run(progress=False)
+    assert meta["finished"] and meta["resumed"] == 1
+    assert _weights_equal(tmp_path / "a", tmp_path / "b")
+    assert filecmp.cmp(tmp_path / "a" / "shots.csv", tmp_path / "b" / "shots.csv", shallow=False)
+
+
 def _train_cmd(out: Path, *extra: str) -> list[str]:
     return [sys.executable, "-m", "cuelearn.cli.main", "train", "--method", "negative", "--shots", "3000",
             "--num-envs", "2", "--checkpoint-every", "200", "--seed", "1", "--no-progress", "--out", str(out), *extra]
