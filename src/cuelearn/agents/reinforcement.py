@@ -77,7 +77,8 @@ def target_source(method: str, reward: float) -> str | None:
 @dataclass
 class Update:
     """What ``Reinforcement.learn`` did for one shot: target source (or None),
-    the squared error before the step (NaN without a step) and replay steps taken."""
+    the squared error before the step (NaN without a step; summed over the
+    four samples with mirrors) and replay steps taken."""
 
     source: str | None
     loss: float
@@ -137,11 +138,17 @@ class Reinforcement:
             samples, targets = np.asarray(obs)[None], np.asarray(target, dtype=np.float64).reshape(1, -1)
         loss = self.learner.step(samples, targets)
         replayed = 0
-        if self.replay_size > 0 and (self.replay_targets == "all" or (source == "played") == (self.replay_targets == "positive")):
+        if self.replay_size > 0 and self._replays(source):
             for o, t in zip(samples, targets):
                 self._store(o, t)
             replayed = self._replay()
         return Update(source, loss, replayed)
+
+    def _replays(self, source: str) -> bool:
+        """Whether a target from ``source`` ("played" or "expert") goes to the replay buffer."""
+        if self.replay_targets == "all":
+            return True
+        return source == ("played" if self.replay_targets == "positive" else "expert")
 
     def _store(self, obs, target) -> None:
         k = self.replay_count % self.replay_size
