@@ -73,21 +73,22 @@ def test_paper_configuration_scores_more_than_the_random_player(ci_run):
 
 # The behavioural test proper: a CI-sized run of the cuelearn preset
 # (the paper's negative-neutral scheme and network with the additions of
-# docs/players.md, "A player that beats the random player"), about 45 s here.
-# Measured on this machine (evaluation seed 0): trained 30,000 shots, seed 0,
-# 64 games: +0.03 [-0.01, +0.07] per shot, white potted 6.1% [5.6, 6.5];
-# seed 3: +0.06 [+0.02, +0.10], 5.7%; random, 200 games: -0.28 [-0.36, -0.18],
-# 21.4% [20.8, 22.0]. The random player's reward varies most (per-game SD
-# ~0.66, so 200 of its short games, ~22,000 shots, for a standard error of
-# ~0.05); the trained player's 64 games give ~0.02, and training seeds moved
-# its mean by ~0.03. The reward margin (0.15) sits ~2 standard errors of the
-# difference below the measured ~0.3, and the 95% intervals must not touch;
-# the white margin (10 points) is more than 10 standard errors below the
-# measured 15.
-STRONG_SHOTS = 30000
+# docs/players.md, "A player that beats the random player"), about 85 s here.
+# Measured on this machine (evaluation seed 0, held-out random layouts):
+# trained 60,000 shots, seed 0, 64 games: +0.24 [+0.20, +0.29] per shot,
+# white potted 5.2% [4.8, 5.6]; (30,000 shots: +0.03 [-0.01, +0.07], 6.1%);
+# random, 200 games: -0.28 [-0.36, -0.18], 21.4% [20.8, 22.0]. The random
+# player's reward varies most (per-game SD ~0.66, so 200 of its short games,
+# ~22,000 shots, for a standard error of ~0.05); the trained player's 64
+# games give ~0.03, and the training seed moves its mean more (seed 3:
+# +0.16 [+0.10, +0.21]). The reward margin (0.25) sits well below the
+# measured 0.44-0.52 even for the weaker seed, and the 95% intervals must
+# not touch; the white margin (10 points) is more than 10 standard errors below
+# the measured 16.
+STRONG_SHOTS = 60000
 STRONG_EVAL_GAMES = 64
 RANDOM_EVAL_GAMES = 200
-STRONG_REWARD_MARGIN = 0.15
+STRONG_REWARD_MARGIN = 0.25
 STRONG_WHITE_MARGIN = 0.10
 
 

@@ -2,11 +2,11 @@
 and cuelearn's stronger preset, evaluate them against the random and expert
 players, write the report.
 
-    cuelearn demo [--shots 5000] [--strong-shots 30000] [--out report] [--runs runs/demo]
+    cuelearn demo [--shots 5000] [--strong-shots 60000] [--out report] [--runs runs/demo]
 
 Trains tuples-in / vector-out, 75-150-100-20-3, negative reinforcement for
 5,000 shots on 16 tables, and the ``cuelearn`` preset (``runs/demo-cuelearn``)
-for 30,000; evaluates them and both baselines on held-out random layouts,
+for 60,000; evaluates them and both baselines on held-out random layouts,
 and writes ``report/REPORT.md`` (demo section) with plots and a GIF of one
 game. About two minutes on 2 cores.
 """
@@ -18,8 +18,8 @@ import argparse
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shots", type=int, default=5000, help="training shots (default 5000)")
-    p.add_argument("--strong-shots", type=int, default=30000,
-                   help="training shots of the cuelearn preset trained beside it (default 30000; 0: skip)")
+    p.add_argument("--strong-shots", type=int, default=60000,
+                   help="training shots of the cuelearn preset trained beside it (default 60000; 0: skip)")
     p.add_argument("--games", type=int, default=64, help="held-out evaluation games per player (default 64)")
     p.add_argument("--out", default="report", help="report folder (default report)")
     p.add_argument("--runs", default="runs/demo", help="training run folder (default runs/demo; replaced)")

@@ -380,7 +380,7 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
 
 
 def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", games: int = 32, seed: int = 0,
-             progress: bool = True, gif: bool = True, strong_shots: int = 30000) -> Path:
+             progress: bool = True, gif: bool = True, strong_shots: int = 60000) -> Path:
     """Train the paper's best configuration (and, unless ``strong_shots`` is 0,
     the ``cuelearn`` preset), evaluate them beside the baselines, write the
     demo section of the report (plots, GIF)."""
