@@ -200,6 +200,19 @@ def test_render_rgb_array():
 # ---------------------------------------------------------------- vector env
 
 
+def _step_both(native, reference, rng):
+    """One step of both vector envs with the same random actions (some outside
+    the box, clipped the same way by both); asserts equal transitions and
+    returns the native env's."""
+    a = rng.uniform(-0.1, 1.1, size=native.action_space.shape).astype(np.float32)
+    r1 = native.step(a)
+    r2 = reference.step(a)
+    for x, y in zip(r1[:4], r2[:4]):
+        np.testing.assert_array_equal(x, y)
+    _assert_infos_equal(r1[4], r2[4])
+    return r1
+
+
 def _run_vector_equivalence(native, reference, steps, seed):
     rng = np.random.default_rng(seed)
     o1, i1 = native.reset(seed=seed)
@@ -208,13 +221,7 @@ def _run_vector_equivalence(native, reference, steps, seed):
     _assert_infos_equal(i1, i2)
     n_done = 0
     for _ in range(steps):
-        # some actions outside the box too (clipped the same way by both)
-        a = rng.uniform(-0.1, 1.1, size=native.action_space.shape).astype(np.float32)
-        r1 = native.step(a)
-        r2 = reference.step(a)
-        for x, y in zip(r1[:4], r2[:4]):
-            np.testing.assert_array_equal(x, y)
-        _assert_infos_equal(r1[4], r2[4])
+        r1 = _step_both(native, reference, rng)
         n_done += int(np.sum(r1[2] | r1[3]))
     return n_done
 
@@ -260,12 +267,7 @@ def test_vector_env_equals_single_envs_on_every_path_of_the_rules():
     _assert_infos_equal(i1, i2)
     seen = dict.fromkeys(["respotted", "start_taken", "pocket_mouth", "red_potted", "autoreset"], 0)
     for _ in range(120):
-        a = rng.uniform(-0.1, 1.1, size=native.action_space.shape).astype(np.float32)
-        r1 = native.step(a)
-        r2 = reference.step(a)
-        for x, y in zip(r1[:4], r2[:4]):
-            np.testing.assert_array_equal(x, y)
-        _assert_infos_equal(r1[4], r2[4])
+        r1 = _step_both(native, reference, rng)
         seen["autoreset"] += N - int(r1[4].get("_first_hit", np.zeros(N, bool)).sum())
         for e in reference.envs:
             game = e.unwrapped.game
