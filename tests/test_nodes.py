@@ -658,6 +658,25 @@ def test_deployment_through_a_router_with_config_files(tmp_path):
             assert sim.terminate() == 0
 
 
+def test_a_learning_player_node_learns_as_its_run_did(tmp_path):
+    """The node's learning is the run's own (``agents.reinforcement_for_run``,
+    shared with the trainer): method, expert and replay settings of a
+    cuelearn-preset run carry over."""
+    pytest.importorskip("torch")
+    from cuelearn.experiments.train import TrainConfig, Trainer
+    from cuelearn.nodes.brains import make_brain
+
+    run = tmp_path / "preset"
+    cfg = TrainConfig.preset("cuelearn", shots=32, num_envs=16)
+    Trainer(cfg, run).run(progress=False)
+    brain = make_brain(str(run), learn=True, out=str(tmp_path / "online"))
+    r = brain.reinforcement
+    assert (r.method, r.replay_targets, r.replay_batch, r.replay_size, r.symmetry) == \
+        ("negative-neutral", "expert", 32, cfg.replay_size, True)
+    assert (r.expert.prefer_clear, r.expert.arrive_speed, r.expert.choice) == (False, 0.5, "first")
+    assert (brain.exploration.step, brain.exploration.target_success) == (cfg.confidence_step, cfg.target_success)
+
+
 def test_network_player_learns_online_and_checkpoints(sim, tmp_path):
     """A weights file plays through the graph; with --learn it trains on every reply and writes
     weights and a checkpoint that load again."""

@@ -47,13 +47,14 @@ replay buffer.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
 
 from .expert import Balls, Expert
 from .symmetry import with_mirrors
 
-__all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement"]
+__all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement", "reinforcement_for_run"]
 
 METHODS: tuple[str, ...] = ("positive", "negative", "negative-neutral")
 REPLAY_TARGETS: tuple[str, ...] = ("positive", "all", "expert")  # which targets the replay buffer keeps
@@ -182,3 +183,21 @@ class Reinforcement:
         self._replay_obs[...] = obs
         self._replay_target[...] = tgt
         self.replay_count = int(count)
+
+
+def reinforcement_for_run(learner, config: Mapping[str, Any], rng: np.random.Generator | None = None
+                          ) -> Reinforcement:
+    """The ``Reinforcement`` and expert a training run's configuration names
+    (the fields of ``experiments.train.TrainConfig``, as in a run's
+    ``config.json``; a missing key takes the default, which is the
+    TrainConfig default). The one place that maps a run to its learning, for
+    the trainer and for a player node that goes on learning."""
+    expert = Expert(choice=str(config.get("expert_choice", "first")), max_speed=float(config.get("max_speed", 6.0)),
+                    arrive_speed=float(config.get("arrive_speed", 1.0)),
+                    prefer_clear=bool(config.get("expert_prefer_clear", True)))
+    return Reinforcement(learner, str(config.get("method", "positive")), expert=expert,
+                         action_encoding=str(config.get("action", "vector")),
+                         replay_size=int(config.get("replay_size", 0)), replay_steps=int(config.get("replay_steps", 1)),
+                         replay_targets=str(config.get("replay_targets", "positive")),
+                         replay_batch=int(config.get("replay_batch", 1)), symmetry=bool(config.get("symmetry", False)),
+                         observation_encoding=str(config.get("observation", "tuples")), rng=rng)

@@ -57,8 +57,7 @@ import numpy as np
 
 from ..agents.checkpoint import (atomic_write_json, load_checkpoint, save_checkpoint, save_weights)
 from ..agents.exploration import Exploration
-from ..agents.expert import Expert
-from ..agents.reinforcement import METHODS, Reinforcement
+from ..agents.reinforcement import METHODS, reinforcement_for_run
 from .common import TRAIN_SEED_LIMIT, balls_of_tables, done_reset, make_vector_env, observe_tables, restore_tables, \
     snapshot_tables
 
@@ -301,14 +300,8 @@ class Trainer:
         self.learner = Learner(c.network_config(n_in, action_size(c.action)))
         self.exploration = Exploration(rank=c.rank, explore=1.0, confidence=0.0, step=c.confidence_step,
                                        target_success=c.target_success, max_speed=c.max_speed)
-        self.expert = Expert(choice=c.expert_choice, max_speed=c.max_speed, arrive_speed=c.arrive_speed,
-                             prefer_clear=c.expert_prefer_clear)
         self.rng = np.random.default_rng([c.seed, 0x5EED])
-        self.reinforcement = Reinforcement(self.learner, c.method, expert=self.expert, action_encoding=c.action,
-                                           replay_size=c.replay_size, replay_steps=c.replay_steps,
-                                           replay_targets=c.replay_targets, replay_batch=c.replay_batch,
-                                           symmetry=c.symmetry, observation_encoding=c.observation,
-                                           rng=np.random.default_rng([c.seed, 0xEE]))
+        self.reinforcement = reinforcement_for_run(self.learner, c.to_dict(), rng=np.random.default_rng([c.seed, 0xEE]))
         self.obs, _ = self.env.reset(seed=int(c.seed))
         self.tg = _TableGames.fresh(c.num_envs)
         self.shots_done = 0

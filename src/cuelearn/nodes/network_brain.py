@@ -61,7 +61,8 @@ class NetworkBrain(Brain):
     def __init__(self, learner, info: Mapping[str, Any], *, source: Path, run_config: Mapping[str, Any] | None = None,
                  table: str | None = None, rank: float | None = None, learn: bool = False, seed: int | None = None,
                  out: Path | None = None, tables: int = 1):
-        from cuelearn.agents import Expert, Exploration, Reinforcement
+        from cuelearn.agents import Exploration
+        from cuelearn.agents.reinforcement import reinforcement_for_run
         from cuelearn.env.encodings import ObservationEncoding
         from cuelearn.game import DEFAULT_MAX_SPEED
         from cuelearn.physics import get_table
@@ -96,14 +97,12 @@ class NetworkBrain(Brain):
         self.run_config = rc
         self.reinforcement = None
         if self.learning:
-            self.reinforcement = Reinforcement(
-                learner, self.method, expert=Expert(max_speed=self.max_speed, arrive_speed=self.arrive_speed,
-                                                     choice=self.expert_choice),
-                action_encoding=self.action_encoding, replay_size=int(rc.get("replay_size", 0)),
-                replay_steps=int(rc.get("replay_steps", 1)),
-                replay_targets=str(rc.get("replay_targets", "positive")), replay_batch=int(rc.get("replay_batch", 1)),
-                symmetry=bool(rc.get("symmetry", False)), observation_encoding=str(rc.get("observation", "tuples")),
-                rng=np.random.default_rng(None if seed is None else [int(seed), 0xEE]))
+            # the run's own learning, with what the weights record taking precedence
+            run = {**rc, "method": self.method, "observation": self.obs_name, "action": self.action_encoding,
+                   "max_speed": self.max_speed, "arrive_speed": self.arrive_speed, "expert_choice": self.expert_choice,
+                   "expert_prefer_clear": bool(self.info.get("expert_prefer_clear", rc.get("expert_prefer_clear", True)))}
+            self.reinforcement = reinforcement_for_run(
+                learner, run, rng=np.random.default_rng(None if seed is None else [int(seed), 0xEE]))
         self.out = out
         self.tables = int(tables)
         self.shots = 0
