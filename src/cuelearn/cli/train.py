@@ -88,7 +88,8 @@ def config_from_args(args):
     given = {field: getattr(args, field) for _, field, _, _ in _CONFIG_FLAGS if getattr(args, field) is not None}
     if "expert_prefer_clear" in given:  # the switch says the opposite
         given["expert_prefer_clear"] = not given["expert_prefer_clear"]
-    given["shots"] = 5000 if args.shots is None else args.shots
+    if args.shots is not None:
+        given["shots"] = args.shots
     return TrainConfig.preset(args.preset, **given)
 
 

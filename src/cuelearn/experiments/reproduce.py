@@ -379,7 +379,7 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
     return n, float(game.total)
 
 
-def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", games: int = 32, seed: int = 0,
+def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", games: int = 64, seed: int = 0,
              progress: bool = True, gif: bool = True, strong_shots: int = 60000) -> Path:
     """Train the paper's best configuration (and, unless ``strong_shots`` is 0,
     the ``cuelearn`` preset), evaluate them beside the baselines, write the
@@ -394,20 +394,21 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
     for folder in (run, strong):
         if folder.exists():
             shutil.rmtree(folder)
+    def train_and_plot(config: TrainConfig, folder: Path) -> tuple[dict, float]:
+        t0 = time.perf_counter()
+        m = Trainer(config, folder).run(progress=progress)
+        seconds = time.perf_counter() - t0
+        plot_run(folder)
+        return m, seconds
+
     cfg = TrainConfig(method="negative", shots=int(shots), seed=int(seed), num_envs=16, layout="random")
-    t0 = time.perf_counter()
-    meta = Trainer(cfg, run).run(progress=progress)
-    t_train = time.perf_counter() - t0
-    plot_run(run)
+    meta, t_train = train_and_plot(cfg, run)
     for name in ("learning_curve.png", "fig4_games.png"):
         shutil.copyfile(run / name, figs / f"demo_{name}")
     strong_meta, strong_cfg, t_strong = None, None, 0.0
     if strong_shots > 0:
         strong_cfg = TrainConfig.preset("cuelearn", shots=int(strong_shots), seed=int(seed))
-        t0 = time.perf_counter()
-        strong_meta = Trainer(strong_cfg, strong).run(progress=progress)
-        t_strong = time.perf_counter() - t0
-        plot_run(strong)
+        strong_meta, t_strong = train_and_plot(strong_cfg, strong)
         shutil.copyfile(strong / "learning_curve.png", figs / "demo_cuelearn_learning_curve.png")
     evals = {}
     players = [(str(run), f"trained network, paper's configuration (negative, {shots:,} shots)")]
