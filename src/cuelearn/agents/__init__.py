@@ -1,35 +1,42 @@
-"""cuelearn.agents: the paper's players.
+"""cuelearn.agents: the players.
 
-* ``network``: the paper's sigmoid MLP (75 -> 150 -> 100 -> 20 -> 3) and its
-  per-sample back-propagation with momentum (``NetworkConfig``, ``Learner``).
-* ``exploration``: Gaussian shot noise with a rank spread and a
-  confidence-scaled exploration spread (``Exploration``).
-* ``expert``: the paper's simple expert, aiming the white straight at a red
-  (``Expert``, ``Balls`` and the readers of ball positions).
-* ``players``: ``RandomPlayer``, ``ExpertPlayer``, ``NetworkPlayer``.
+* ``players``: the one interface (``Player.act`` / ``observe``, ``Transition``),
+  ``RandomPlayer``, ``ExpertPlayer``.
+* ``network_player``: ``NetworkPlayer``, the paper's network that plays and learns.
+* ``loader``: ``load_player(spec)``, the one way commands build players.
+* ``config``: the typed configurations (``NetworkPlayerConfig`` and its sections).
+* ``network``: the MLP and its back-propagation (``Learner``; imports torch).
+* ``exploration``: Gaussian shot noise from rank and confidence (``Exploration``).
+* ``expert``: the paper's expert (``Expert``).
 * ``reinforcement``: positive / negative / negative-neutral (``Reinforcement``).
-* ``checkpoint``: safetensors weights and checkpoints with JSON metadata.
-* ``actions``: shots <-> the env's action encodings.
+* ``run_folder``: a run's files (``RunFolder``); ``checkpoint``: safetensors + JSON.
 
-The torch-dependent names (``NetworkConfig``, ``Learner``, ``MLP``) load on
-first use, so importing this package does not import torch.
+Importing this package does not import torch; ``NetworkPlayer`` and
+``Learner`` load it on first use.
 """
 
-from .actions import ACTION_ENCODINGS, decode_actions, encode_shots
+from .config import METHODS, NetworkPlayerConfig
 from .exploration import Exploration
-from .expert import Balls, Expert, ExpertShot, balls_from_info, balls_from_observation, balls_from_state
-from .players import ExpertPlayer, NetworkPlayer, Player, RandomPlayer
-from .reinforcement import METHODS, Reinforcement, target_source
+from .expert import Expert, ExpertShot
+from .loader import PLAYERS, SpecError, load_player, parse_spec
+from .players import ExpertPlayer, Player, RandomPlayer, Transition
+from .reinforcement import Reinforcement, Update, target_source
+from .run_folder import RunError, RunFolder
 
 __all__ = [
-    "ACTION_ENCODINGS", "decode_actions", "encode_shots", "Exploration", "Balls", "Expert", "ExpertShot",
-    "balls_from_info", "balls_from_observation", "balls_from_state", "ExpertPlayer", "NetworkPlayer", "Player",
-    "RandomPlayer", "METHODS", "Reinforcement", "target_source", "NetworkConfig", "Learner", "MLP",
+    "METHODS", "NetworkPlayerConfig", "Exploration", "Expert", "ExpertShot", "PLAYERS", "SpecError", "load_player",
+    "parse_spec", "ExpertPlayer", "Player", "RandomPlayer", "Transition", "Reinforcement", "Update",
+    "target_source", "RunError", "RunFolder", "NetworkPlayer", "Learner",
 ]
 
 
 def __getattr__(name):
-    if name in ("NetworkConfig", "Learner", "MLP"):
-        from . import network
-        return getattr(network, name)
+    if name == "NetworkPlayer":
+        from .network_player import NetworkPlayer
+
+        return NetworkPlayer
+    if name == "Learner":
+        from .network import Learner
+
+        return Learner
     raise AttributeError(f"module 'cuelearn.agents' has no attribute {name!r}")

@@ -18,11 +18,8 @@ object ball is red). The order (``choice``):
 
 Why "first" by default: the expert's shots are training targets, and a
 network learns a rule that keeps to one red far sooner than one that jumps
-to whichever red is nearest. Measured (docs/players.md): the paper's network
-imitating the expert on random 15-red layouts, one sample per step, has a
-median angle error of 16 deg after 20,000 samples with "first" and 65 deg
-(no better than constant output) with "nearest". As players the two are
-close (mean reward per shot 1.5 and 1.7 at rank 5 on random layouts).
+to whichever red is nearest; as players the two are close (both measured in
+docs/players.md).
 
 Power from distance: the white leaves the cue at v0 = 2 V0 / (1 + m/M)
 (instantaneous-point strike, centre hit), slides with friction u_s g until it
@@ -31,11 +28,10 @@ with which the white reaches C at ``arrive_speed`` (default 1 m/s), found by
 bisection on that closed-form motion, and plays power = V0 / max_speed
 (clipped to [min_power, 1]).
 
-The expert works on ball positions in metres (``Balls``), taken from the
-game state (``balls_from_state``), from the env's ``tuples`` or
-``positions`` observations (``balls_from_observation``) or from an env info
-dict that carries the balls (``balls_from_info``), and writes its shot in the
-env's action encoding (``Expert.action``).
+The expert works on ball positions in metres (``encodings.Balls``) and
+writes its shot in the env's action encoding (``Expert.action``); the ball,
+cue and cloth parameters are the physics defaults (``physics.BallParams``,
+``CueParams``).
 """
 
 from __future__ import annotations
@@ -45,96 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actions import encode_shots
+from ..encodings import Balls, encode_shots
+from ..game import RED_IDS
+from ..physics import BallParams, CueParams
+from .config import EXPERT_CHOICES, ExpertSection
 
-__all__ = ["Balls", "ExpertShot", "Expert", "balls_from_state", "balls_from_observation", "balls_from_info",
-           "N_REDS", "RED_IDS", "swept_disc_clear"]
+__all__ = ["ExpertShot", "Expert", "swept_disc_clear"]
 
-N_REDS = 15
-CHOICES = ("first", "nearest")
-RED_IDS: tuple[str, ...] = tuple(f"r{i}" for i in range(1, N_REDS + 1))
-
-# pooltool 0.6.0 defaults (cuelearn.physics.params), repeated so this module
-# stays cheap to import; Expert takes its own values.
-_R = 0.028575
-_M_BALL = 0.170097
-_M_CUE = 0.567
-_U_S = 0.2
-_U_R = 0.01
-_G = 9.81
-
-
-@dataclass(frozen=True)
-class Balls:
-    """Ball positions on one table, metres in the table frame.
-
-    white: (2,). reds: (15, 2), rows r1..r15. on_table: (15,) bool (False for
-    potted reds; their rows are ignored). width, length: the cloth (x, y extents).
-    """
-
-    white: np.ndarray
-    reds: np.ndarray
-    on_table: np.ndarray
-    width: float
-    length: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "white", np.asarray(self.white, dtype=np.float64).reshape(2))
-        object.__setattr__(self, "reds", np.asarray(self.reds, dtype=np.float64).reshape(-1, 2))
-        object.__setattr__(self, "on_table", np.asarray(self.on_table, dtype=bool).reshape(-1))
-        if self.reds.shape[0] != self.on_table.shape[0]:
-            raise ValueError("reds and on_table must have one row per red")
-
-
-def balls_from_state(state, table) -> Balls:
-    """From a game ``BallState`` (ids ``white``, ``r1``..``r15``; potted reds are
-    POCKETED) on ``table`` (a physics Table)."""
-    ids = list(state.ids)
-    on = state.motion != 4  # POCKETED
-    w = ids.index("white")
-    rows = [ids.index(r) if r in ids else -1 for r in RED_IDS]
-    reds = np.array([state.pos[i] if i >= 0 else (0.0, 0.0) for i in rows])
-    on_table = np.array([bool(on[i]) if i >= 0 else False for i in rows])
-    return Balls(state.pos[w], reds, on_table, table.width, table.length)
-
-
-def balls_from_observation(obs, encoding: str, width: float, length: float) -> Balls:
-    """From one ``tuples`` observation (per red: x_r, y_r, potted, x_w, y_w) or
-    ``positions`` observation (per ball, white first: x, y, potted), positions
-    normalised by the cloth's width (x) and length (y)."""
-    a = np.asarray(obs, dtype=np.float64).reshape(-1)
-    if encoding == "tuples":
-        t = a.reshape(N_REDS, 5)
-        reds = t[:, :2] * (width, length)
-        on = t[:, 2] < 0.5
-        white = t[0, 3:5] * (width, length)
-    elif encoding == "positions":
-        t = a.reshape(N_REDS + 1, 3)
-        white = t[0, :2] * (width, length)
-        reds = t[1:, :2] * (width, length)
-        on = t[1:, 2] < 0.5
-    else:
-        raise ValueError(f"ball positions cannot be read from a {encoding!r} observation; "
-                         "use the env info or the game state")
-    return Balls(white, reds, on, width, length)
-
-
-def balls_from_info(info: dict, width: float, length: float) -> Balls:
-    """From an env info dict with ``balls``: {id: (x, y) metres} for the balls
-    on the table (a red missing from it is potted)."""
-    balls = info.get("balls")
-    if balls is None:
-        raise ValueError("env info carries no 'balls' entry with ball positions")
-    white = balls["white"]
-    reds = np.zeros((N_REDS, 2))
-    on = np.zeros(N_REDS, dtype=bool)
-    for k, rid in enumerate(RED_IDS):
-        if rid in balls and balls[rid] is not None:
-            reds[k] = balls[rid][:2] if not isinstance(balls[rid], dict) else (balls[rid]["x"], balls[rid]["y"])
-            on[k] = True
-    if isinstance(white, dict):
-        white = (white["x"], white["y"])
-    return Balls(np.asarray(white[:2], dtype=np.float64), reds, on, width, length)
+_BALL = BallParams()
+_CUE = CueParams()
 
 
 def swept_disc_clear(start: np.ndarray, end: np.ndarray, others: np.ndarray, min_dist: float) -> np.ndarray:
@@ -190,16 +105,22 @@ class Expert:
     clearance: float = 1e-3
     prefer_clear: bool = True
     min_power: float = 0.02
-    R: float = _R
-    m_ball: float = _M_BALL
-    m_cue: float = _M_CUE
-    u_s: float = _U_S
-    u_r: float = _U_R
-    g: float = _G
+    R: float = _BALL.R
+    m_ball: float = _BALL.m
+    m_cue: float = _CUE.M
+    u_s: float = _BALL.u_s
+    u_r: float = _BALL.u_r
+    g: float = _BALL.g
 
     def __post_init__(self) -> None:
-        if self.choice not in CHOICES:
-            raise ValueError(f"unknown expert choice {self.choice!r}; known: {', '.join(CHOICES)}")
+        if self.choice not in EXPERT_CHOICES:
+            raise ValueError(f"unknown expert choice {self.choice!r}; known: {', '.join(EXPERT_CHOICES)}")
+
+    @classmethod
+    def from_config(cls, section: ExpertSection, max_speed: float) -> "Expert":
+        """The expert a player's ``expert`` section names, for a game whose power 1 is ``max_speed`` m/s."""
+        return cls(choice=section.choice, max_speed=float(max_speed), arrive_speed=section.arrive_speed,
+                   prefer_clear=not section.any_red)
 
     def choose(self, balls: Balls) -> ExpertShot | None:
         """The shot, or None when no red is on the table."""

@@ -46,11 +46,10 @@ widens and the search pivots elsewhere. A rule that tracked the success
 rate itself (c = moving average of s) would never let a player that
 succeeds half the time narrow its spread below half the full range.
 
-Measured consequence (docs/players.md): with q = 1/2 (succeed more often than
-not), a random-level player's c stays near 0, so it plays at the full
-spread and its positive targets are random shots that happened to score;
-with q = 1/5, c first reached 0.99 after 170-770 shots in the runs measured
-and the network's own output is what gets played and refined.
+Why q = 1/5 and not 1/2: with 1/2 a random-level player's c stays near 0,
+so its positive targets are random shots that happened to score; with 1/5
+the network's own output soon is what gets played and refined (measured in
+docs/players.md).
 
 Defaults: step = 0.01, q = 0.2, c starts at 0.
 """
@@ -61,6 +60,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from .rng import normal_rows
 
 __all__ = ["Exploration", "SIGMA_PHI", "SIGMA_V", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01"]
 
@@ -118,11 +119,12 @@ class Exploration:
 
     def sample(self, power, angle, rng: np.random.Generator, confidence=None) -> tuple[np.ndarray, np.ndarray]:
         """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi).
-        ``confidence``: per-table confidences (B,) instead of the player's one."""
+        ``confidence``: per-table confidences (B,) instead of the player's one;
+        ``rng``: one Generator or one per table (``rng.normal_rows``)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         a = np.asarray(angle, dtype=np.float64).reshape(-1)
         sp, sa = self.sigmas(confidence)
-        noise = rng.standard_normal((2, p.shape[0]))
+        noise = normal_rows(rng, 2, p.shape[0])
         return reflect01(p + sp * noise[0]), np.mod(a + sa * noise[1], 2.0 * math.pi)
 
     def next_confidence(self, confidence, success):

@@ -17,15 +17,13 @@ Defaults (documented in docs/players.md): ``learning_rate = 0.2`` and
 ``momentum = 0.6``, the low ends of the paper's ranges (eta 0.2-0.8,
 alpha 0.6-1). Per-sample updates with momentum ``alpha`` take an effective
 step ``eta / (1 - alpha)``: 0.5 at the defaults, 4 at (0.8, 0.8), unbounded
-at alpha = 1. Imitating a fixed rule, the network learned about as fast
-anywhere in the paper's ranges, so the stable end is the default; any value
-in the ranges can be set.
+at alpha = 1; the stable end is the default (docs/players.md); any value in
+the ranges can be set.
 
 Weights: Glorot-uniform (+-sqrt(6 / (fan_in + fan_out))), biases 0, and the
 inputs centred as ``2 x - 1`` (``init="glorot"``, ``center_inputs=True``);
-``init="torch"`` gives PyTorch's nn.Linear default. With PyTorch's default
-and uncentred inputs the network made no progress on an imitation task in
-20,000 samples; with these it did (docs/players.md). Weights are drawn from
+``init="torch"`` gives PyTorch's nn.Linear default, under which the network
+learned nothing in the measurements of docs/players.md. Weights are drawn from
 a private generator seeded by ``seed`` (the global torch RNG is untouched),
 so two networks built with the same config are equal.
 
@@ -37,89 +35,15 @@ inputs (uint8) are scaled to [0, 1] before they reach the first layer.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["NetworkConfig", "MLP", "Learner", "PAPER_HIDDEN", "DEFAULT_LEARNING_RATE", "DEFAULT_MOMENTUM", "ACTIVATIONS"]
+from .config import ACTIVATIONS, PAPER_HIDDEN, NetworkConfig
 
-PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
-DEFAULT_LEARNING_RATE = 0.2
-DEFAULT_MOMENTUM = 0.6
-INITS = ("glorot", "torch")
-# Hidden-layer activations: the paper's logistic sigmoid, or tanh (LeCun et al.
-# 1998, "Efficient BackProp": zero-centred units keep the gradient alive
-# through several layers). The output layer is a sigmoid either way.
-ACTIVATIONS = ("sigmoid", "tanh")
-
-
-@dataclass(frozen=True)
-class NetworkConfig:
-    """Sizes and learning parameters of the paper's network.
-
-    input_size: length of the flattened observation (75 for ``tuples``).
-    hidden: hidden layer sizes (the paper's best: 150, 100, 20).
-    output_size: 3 for the ``vector`` action encoding, 2 for ``angle``.
-    learning_rate: eta (the paper varied it in 0.2-0.8).
-    momentum: alpha (the paper varied it in 0.6-1).
-    seed: weight initialisation seed.
-    init: ``"glorot"`` (uniform in +-sqrt(6 / (fan_in + fan_out)), biases 0;
-        Glorot & Bengio 2010) or ``"torch"`` (PyTorch's nn.Linear default,
-        uniform in +-1/sqrt(fan_in) for weights and biases).
-    center_inputs: feed ``2 x - 1`` instead of ``x`` (inputs in [0, 1] become
-        zero-centred, LeCun et al. 1998, "Efficient BackProp").
-    activation: hidden-layer activation, ``"sigmoid"`` (the paper) or
-        ``"tanh"``. Imitating the expert from 5,000 one-sample SGD steps, the
-        paper's sigmoid network reaches a median aiming error of 75 degrees
-        (no better than a constant), the tanh network 10 degrees
-        (docs/players.md); the output layer stays a sigmoid.
-    """
-
-    input_size: int = 75
-    hidden: tuple[int, ...] = PAPER_HIDDEN
-    output_size: int = 3
-    learning_rate: float = DEFAULT_LEARNING_RATE
-    momentum: float = DEFAULT_MOMENTUM
-    seed: int = 0
-    init: str = "glorot"
-    center_inputs: bool = True
-    activation: str = "sigmoid"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        if int(self.input_size) < 1 or int(self.output_size) < 1 or any(h < 1 for h in self.hidden):
-            raise ValueError(f"layer sizes must be positive integers, got input {self.input_size}, "
-                             f"hidden {self.hidden}, output {self.output_size}")
-        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
-            raise ValueError(f"learning rate must be a positive number, got {self.learning_rate!r}")
-        if not (math.isfinite(self.momentum) and 0.0 <= self.momentum <= 1.0):
-            raise ValueError(f"momentum must lie in [0, 1], got {self.momentum!r}")
-        if self.activation not in ACTIVATIONS:
-            raise ValueError(f"unknown activation {self.activation!r}; known: {', '.join(ACTIVATIONS)}")
-        if self.init not in INITS:
-            raise ValueError(f"unknown weight initialisation {self.init!r}; known: {', '.join(INITS)}")
-
-    @property
-    def sizes(self) -> tuple[int, ...]:
-        return (int(self.input_size), *self.hidden, int(self.output_size))
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "NetworkConfig":
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f"unknown network config keys: {', '.join(sorted(unknown))}")
-        d = dict(d)
-        if "hidden" in d:
-            d["hidden"] = tuple(d["hidden"])
-        return cls(**d)
+__all__ = ["NetworkConfig", "MLP", "Learner", "PAPER_HIDDEN", "ACTIVATIONS"]
 
 
 class MLP(nn.Module):

@@ -1,102 +1,123 @@
-"""Players on one footing: each maps a batch of observations (and, for the
-expert, the ball positions of each table) to a batch of actions in the env's
-action encoding.
+"""The one player interface, and the players that need no training.
 
-* ``RandomPlayer``: power uniform in [0, 1], angle uniform on the circle
-  (drawn as a shot and then encoded, so the ``vector`` encoding's square
-  does not bias it towards the diagonals).
-* ``ExpertPlayer``: the paper's expert (``Expert``) played with a rank's spread.
-* ``NetworkPlayer``: the paper's network; the shot played is drawn about its
-  output by ``Exploration`` (rank + confidence). ``rank`` fixes the skill
-  spread; ``explore=0`` plays at that spread only (evaluation).
+Every player answers, for a batch of B tables::
+
+    actions = player.act(obs, balls, rng, tables=None)     # (B, k) in player.action's encoding
+
+* ``obs``: the B observations in ``player.observation``'s encoding;
+* ``balls``: one ``encodings.Balls`` per table when ``player.needs_balls``,
+  else None;
+* ``rng``: one ``numpy.random.Generator`` for the whole batch (drawn from in
+  table order), or a sequence of B Generators, one per table, so that what a
+  table gets does not depend on which tables share its batch (``rows``);
+* ``tables``: the table slots (B,) ints the rows belong to, for players that
+  keep something per table (a network's confidence in play); default 0..B-1.
+
+After the shots are played, ``player.observe(Transition(...))`` hands it
+the outcome: a learning player learns from it (``learning`` is True) and
+returns one ``Update`` per row; a playing player may update what it keeps
+per table. ``act`` may leave per-row extras in ``player.last`` (a dict of
+(B,) arrays, e.g. the network's mean shot) for logs.
+
+Players are built from spec strings by ``loader.load_player``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Any, Sequence
 
 import numpy as np
 
-from .actions import action_size, decode_actions, encode_shots
+from ..encodings import Balls, decode_actions, encode_shots
 from .exploration import Exploration
-from .expert import Balls, Expert
+from .expert import Expert
+from .reinforcement import Update
+from .rng import rows
 
-__all__ = ["Player", "RandomPlayer", "ExpertPlayer", "NetworkPlayer"]
+__all__ = ["Player", "Transition", "Update", "RandomPlayer", "ExpertPlayer"]
+
+
+@dataclass
+class Transition:
+    """What B shots did: the observations they were played from, their
+    actions, rewards (turn scores), the balls before them (when the player
+    needs balls), the table slots, and which tables' games ended with them."""
+
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    balls: Sequence[Balls] | None = None
+    tables: np.ndarray | None = None
+    done: np.ndarray | None = None
 
 
 class Player:
-    """Base class: ``act(obs, balls, rng) -> (B, action_size)`` actions.
+    """Base class of every player (module docstring)."""
 
-    ``needs_balls`` says whether ``balls`` (one ``Balls`` per table) must be given.
-    """
+    name: str = "player"
+    observation: str = "tuples"
+    action: str = "vector"
+    table: str = "pool-7ft"
+    max_speed: float = 6.0
+    rank: float = 0.0
+    needs_balls: bool = False
+    learning: bool = False
+    last: dict[str, np.ndarray] | None = None
 
-    name = "player"
-    needs_balls = False
-    action_encoding = "vector"
-
-    def act(self, obs: np.ndarray, balls: Sequence[Balls] | None, rng: np.random.Generator) -> np.ndarray:
+    def act(self, obs: np.ndarray, balls: Sequence[Balls] | None, rng, tables=None) -> np.ndarray:
         raise NotImplementedError
 
+    def observe(self, transition: Transition) -> list[Update] | None:
+        """The outcome of the last shots; learning players learn from it."""
+        return None
 
-@dataclass
+    def describe(self) -> dict[str, Any]:
+        """What a report or a node says about the player (JSON-able)."""
+        return {"player": self.name, "observation": self.observation, "action": self.action,
+                "table": self.table, "max_speed": self.max_speed, "rank": self.rank, "learning": self.learning}
+
+
 class RandomPlayer(Player):
-    action_encoding: str = "vector"
-    name: str = "random"
+    """Power uniform in [0, 1], angle uniform on the circle (drawn as a shot,
+    then encoded, so the ``vector`` encoding's square does not bias it)."""
 
-    def act(self, obs, balls, rng):
+    name = "random"
+
+    def __init__(self, action: str = "vector"):
+        self.action = action
+
+    def act(self, obs, balls, rng, tables=None):
         n = np.asarray(obs).shape[0]
-        power = rng.uniform(0.0, 1.0, n)
-        angle = rng.uniform(0.0, 2.0 * math.pi, n)
-        return encode_shots(power, angle, self.action_encoding)
+        gens = rows(rng, n)
+        if gens is None:
+            power = rng.uniform(0.0, 1.0, n)
+            angle = rng.uniform(0.0, 2.0 * math.pi, n)
+        else:
+            draws = np.array([(g.uniform(0.0, 1.0), g.uniform(0.0, 2.0 * math.pi)) for g in gens]).reshape(n, 2)
+            power, angle = draws[:, 0], draws[:, 1]
+        return encode_shots(power, angle, self.action)
 
 
-@dataclass
 class ExpertPlayer(Player):
-    expert: Expert = field(default_factory=Expert)
-    rank: float = 0.0
-    action_encoding: str = "vector"
-    name: str = "expert"
+    """The paper's expert (``Expert``) played with a rank's spread."""
+
+    name = "expert"
     needs_balls = True
 
-    def __post_init__(self) -> None:
+    def __init__(self, expert: Expert | None = None, rank: float = 0.0, action: str = "vector"):
+        self.expert = expert if expert is not None else Expert()
+        self.rank = float(rank)
+        self.action = action
+        self.max_speed = self.expert.max_speed
         self.noise = Exploration(rank=self.rank, explore=0.0, confidence=1.0, max_speed=self.expert.max_speed)
 
-    def act(self, obs, balls, rng):
+    def act(self, obs, balls, rng, tables=None):
         if balls is None:
             raise ValueError("the expert player needs the ball positions of every table")
         acts = np.stack([self.expert.action(b, "angle") for b in balls])
         power, angle = decode_actions(acts, "angle")
         if self.rank > 0:
             power, angle = self.noise.sample(power, angle, rng)
-        return encode_shots(power, angle, self.action_encoding)
-
-
-@dataclass
-class NetworkPlayer(Player):
-    """The network's output, decoded as a shot, is the mean of the Gaussian
-    the played shot is drawn from (``exploration``)."""
-
-    learner: "object"  # network.Learner (kept untyped so this module needs no torch import)
-    exploration: Exploration = field(default_factory=Exploration)
-    action_encoding: str = "vector"
-    name: str = "network"
-
-    def __post_init__(self) -> None:
-        if self.learner.config.output_size != action_size(self.action_encoding):
-            raise ValueError(f"the network has {self.learner.config.output_size} outputs but the "
-                             f"{self.action_encoding!r} action encoding needs {action_size(self.action_encoding)}")
-
-    def mean_shots(self, obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Network outputs and the shots they encode (powers, angles)."""
-        out = self.learner.predict(obs)
-        power, angle = decode_actions(out, self.action_encoding)
-        return out, power, angle
-
-    def act(self, obs, balls, rng, confidence=None):
-        """Shots drawn about the network's outputs; ``confidence``: one per
-        table (B,) instead of the player's own."""
-        _, power, angle = self.mean_shots(obs)
-        p, a = self.exploration.sample(power, angle, rng, confidence)
-        return encode_shots(p, a, self.action_encoding)
+        return encode_shots(power, angle, self.action)

@@ -31,14 +31,12 @@ Each replay step is one back-propagation step on ``replay_batch`` samples
 drawn uniformly from the buffer (their squared errors summed, as
 ``Learner.step`` does for a batch). Why: the online targets come in game
 order, many in a row from nearly the same table, and one pass over them in
-that order forgets what earlier tables taught. Imitating the expert on the
-game states of a 40,000-shot run, one online pass reached a median aiming
-error of 37 degrees; the same pass with one replayed minibatch of 32 after
-every sample, 19 degrees (docs/players.md). Why "expert": a positive
+that order forgets what earlier tables taught (measured in docs/players.md).
+Why "expert": a positive
 target of a confident player is its own output plus a little noise, which
 teaches it little; replaying it dilutes the expert's corrections.
 
-Optional mirrors (``symmetry=True``, ``agents.symmetry``): every target is
+Optional mirrors (``symmetry=True``, ``encodings.symmetry``): every target is
 learned together with its three mirror images through the table's centre
 lines (one step on the four, their errors summed), and all four go to the
 replay buffer.
@@ -47,17 +45,14 @@ replay buffer.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
 
 import numpy as np
 
-from .expert import Balls, Expert
-from .symmetry import with_mirrors
+from ..encodings import Balls, with_mirrors
+from .config import METHODS, REPLAY_TARGETS, NetworkPlayerConfig
+from .expert import Expert
 
-__all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement", "reinforcement_for_run"]
-
-METHODS: tuple[str, ...] = ("positive", "negative", "negative-neutral")
-REPLAY_TARGETS: tuple[str, ...] = ("positive", "all", "expert")  # which targets the replay buffer keeps
+__all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement"]
 
 
 def target_source(method: str, reward: float) -> str | None:
@@ -77,13 +72,15 @@ def target_source(method: str, reward: float) -> str | None:
 
 @dataclass
 class Update:
-    """What ``Reinforcement.learn`` did for one shot: target source (or None),
-    the squared error before the step (NaN without a step; summed over the
-    four samples with mirrors) and replay steps taken."""
+    """What learning did with one shot: target source (or None), the squared
+    error before the step (NaN without a step; summed over the four samples
+    with mirrors), replay steps taken, and the player's confidence after it
+    (NaN where the player has none)."""
 
     source: str | None
     loss: float
     replayed: int = 0
+    confidence: float = float("nan")
 
 
 class Reinforcement:
@@ -118,6 +115,16 @@ class Reinforcement:
         self._replay_obs = np.zeros((self.replay_size, n_in), dtype=np.float32)
         self._replay_target = np.zeros((self.replay_size, n_out), dtype=np.float32)
         self.replay_count = 0  # positives ever stored
+
+    @classmethod
+    def from_config(cls, learner, config: NetworkPlayerConfig, rng: np.random.Generator | None = None
+                    ) -> "Reinforcement":
+        """The scheme, replay and expert a network player's configuration names."""
+        r = config.reinforcement
+        return cls(learner, r.method, expert=Expert.from_config(config.expert, config.max_speed),
+                   action_encoding=config.action, replay_size=r.replay_size, replay_steps=r.replay_steps,
+                   replay_targets=r.replay_targets, replay_batch=r.replay_batch, symmetry=r.symmetry,
+                   observation_encoding=config.observation, rng=rng)
 
     def learn(self, obs: np.ndarray, played: np.ndarray, reward: float, balls: Balls | None) -> Update:
         """One shot: obs (the state it was played in), played (its action in the
@@ -183,21 +190,3 @@ class Reinforcement:
         self._replay_obs[...] = obs
         self._replay_target[...] = tgt
         self.replay_count = int(count)
-
-
-def reinforcement_for_run(learner, config: Mapping[str, Any], rng: np.random.Generator | None = None
-                          ) -> Reinforcement:
-    """The ``Reinforcement`` and expert a training run's configuration names
-    (the fields of ``experiments.train.TrainConfig``, as in a run's
-    ``config.json``; a missing key takes the default, which is the
-    TrainConfig default). The one place that maps a run to its learning, for
-    the trainer and for a player node that goes on learning."""
-    expert = Expert(choice=str(config.get("expert_choice", "first")), max_speed=float(config.get("max_speed", 6.0)),
-                    arrive_speed=float(config.get("arrive_speed", 1.0)),
-                    prefer_clear=bool(config.get("expert_prefer_clear", True)))
-    return Reinforcement(learner, str(config.get("method", "positive")), expert=expert,
-                         action_encoding=str(config.get("action", "vector")),
-                         replay_size=int(config.get("replay_size", 0)), replay_steps=int(config.get("replay_steps", 1)),
-                         replay_targets=str(config.get("replay_targets", "positive")),
-                         replay_batch=int(config.get("replay_batch", 1)), symmetry=bool(config.get("symmetry", False)),
-                         observation_encoding=str(config.get("observation", "tuples")), rng=rng)

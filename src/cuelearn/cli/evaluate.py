@@ -1,12 +1,15 @@
-"""``cuelearn evaluate``: a player on held-out layouts, with 95% confidence intervals.
+"""``cuelearn evaluate``: players on held-out layouts, with 95% confidence intervals.
 
-    cuelearn evaluate RUN_OR_WEIGHTS|random|expert --games N --seed S --layouts rack|random [--json]
+    cuelearn evaluate SPEC [SPEC ...] --games N --seed S --layouts rack|random [--json]
 
-Per-shot pot rate, white-potted rate, no-hit rate, mean reward, and shots to
-clear the table, each with a 95% interval (game-level bootstrap). With
-``--json``, one object: ``pot_rate``, ``white_potted_rate``, ``no_hit_rate``,
-``mean_reward``, ``shots_to_clear``, ``shots`` (and ``cleared_rate``, ``games``),
-each metric ``{"mean": .., "ci95": [lo, hi]}``.
+SPEC is a player spec of the one loader (``random``, ``expert:rank=1``,
+``runs/NAME:greedy=true``; docs/players.md). Per-shot pot rate, white-potted
+rate, no-hit rate, mean reward, and shots to clear the table, each with a
+95% interval (game-level bootstrap), one column per spec. With ``--json``,
+one object: ``{"players": [row, ...], "games", "seed", "layouts"}``, each
+row with ``pot_rate``, ``white_potted_rate``, ``no_hit_rate``,
+``mean_reward``, ``shots_to_clear``, ``cleared_rate`` (each ``{"mean": ..,
+"ci95": [lo, hi]}``), ``shots``, ``games``, ``player`` and ``settings``.
 """
 
 from __future__ import annotations
@@ -15,16 +18,20 @@ import argparse
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("player", help="a run folder or weights file, or 'random' or 'expert'")
-    p.add_argument("--games", type=int, default=32, help="games to play (default 32)")
+    from ..game import LAYOUT_NAMES
+
+    p.add_argument("players", nargs="+", metavar="SPEC",
+                   help="player specs: random, expert[:rank=R], a run folder or weights file[:rank=R,greedy=true]")
+    p.add_argument("--games", type=int, default=32, help="games per player (default 32)")
     p.add_argument("--seed", type=int, default=0, help="evaluation seed, 0-999 (default 0)")
-    p.add_argument("--layouts", choices=("random", "rack"), default="random",
+    p.add_argument("--layouts", choices=LAYOUT_NAMES, default="random",
                    help="held-out random layouts (default) or the rack")
     p.add_argument("--max-shots", type=int, default=300, help="shot limit of a game (default 300)")
-    p.add_argument("--rank", type=float, default=None, help="skill spread override, tournament-noise units")
+    p.add_argument("--rank", type=float, default=None,
+                   help="skill spread in tournament-noise units, for every spec that does not set rank")
     p.add_argument("--greedy", action="store_true",
-                   help="a network plays its output (plus its rank's spread) without confidence noise")
-    p.add_argument("--num-envs", type=int, default=16, help="tables played side by side (default 16)")
+                   help="networks play their output (plus the rank's spread) without confidence noise")
+    p.add_argument("--num-envs", type=int, default=16, help="tables played side by side, 1-1024 (default 16)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-progress", action="store_true")
 
@@ -34,7 +41,8 @@ def run(args) -> int:
 
     from cuelearn.cli.main import UserError
 
-    from ..experiments.evaluate import evaluate_player, format_table, make_player
+    from ..agents import SpecError, load_player
+    from ..experiments.evaluate import evaluate_player, format_table
 
     if args.games < 1:
         raise UserError(f"--games must be at least 1, got {args.games}")
@@ -42,20 +50,25 @@ def run(args) -> int:
         raise UserError(f"--seed must be in 0..999, got {args.seed}")
     if args.max_shots < 1:
         raise UserError(f"--max-shots must be at least 1, got {args.max_shots}")
-    if args.rank is not None and not args.rank >= 0:
-        raise UserError(f"--rank must be >= 0, got {args.rank}")
+    if not 1 <= args.num_envs <= 1024:
+        raise UserError(f"--num-envs must be in 1..1024, got {args.num_envs}")
+    if args.rank is not None and not 0 <= args.rank <= 1000:
+        raise UserError(f"--rank must be in 0..1000, got {args.rank}")
+    defaults = {"rank": args.rank, "greedy": True if args.greedy else None}
     try:
-        player, st = make_player(args.player, rank=args.rank, greedy=args.greedy)
-    except ValueError as exc:
+        players = [load_player(spec, defaults=defaults) for spec in args.players]
+    except SpecError as exc:
         raise UserError(str(exc)) from None
-    res = evaluate_player(player, games=args.games, seed=args.seed, layouts=args.layouts,
-                          observation=st["observation"], action=st["action"], table=st.get("table", "pool-7ft"),
-                          max_shots=args.max_shots, max_speed=st.get("max_speed", 6.0), num_envs=args.num_envs,
-                          progress=not (args.no_progress or args.json), settings=st)
+    results = [evaluate_player(pl, games=args.games, seed=args.seed, layouts=args.layouts,
+                               max_shots=args.max_shots, num_envs=args.num_envs,
+                               progress=not (args.no_progress or args.json)) for pl in players]
     if args.json:
-        print(json.dumps(res.to_json(), sort_keys=True))
+        print(json.dumps({"players": [r.to_json() for r in results], "games": args.games, "seed": args.seed,
+                          "layouts": args.layouts}, sort_keys=True))
     else:
-        print(f"{args.player}: {res.metrics and len(res.games['shots'])} games on {args.layouts} layouts "
-              f"(evaluation seed {args.seed}), {res.shots} shots, {res.shots / max(res.seconds, 1e-9):.0f} shots/s")
-        print(format_table([res]))
+        shots = sum(r.shots for r in results)
+        seconds = sum(r.seconds for r in results)
+        print(f"{len(results)} player(s), {args.games} games each on {args.layouts} layouts (evaluation seed "
+              f"{args.seed}), {shots} shots, {shots / max(seconds, 1e-9):.0f} shots/s")
+        print(format_table(results))
     return 0

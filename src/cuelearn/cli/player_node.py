@@ -12,8 +12,9 @@ import argparse
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from cuelearn.cli.sim_node import add_zenoh_arguments
 
-    parser.add_argument("player", metavar="RUN_OR_WEIGHTS",
-                        help="a run folder or weights file from `cuelearn train`, or `random` / `expert`")
+    parser.add_argument("player", metavar="SPEC",
+                        help="a player spec: random, expert[:rank=R], a run folder or weights file from "
+                             "`cuelearn train`[:rank=R,greedy=true]")
     parser.add_argument("--tables", required=True, metavar="T1[,T2,...]",
                         help="table ids to play, comma-separated (served by one or several sim nodes)")
     parser.add_argument("--learn", action="store_true",
@@ -25,14 +26,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_zenoh_arguments(parser, listen_help="endpoint to listen on (repeatable; default a free loopback port)",
                         connect_help="endpoint of a sim node, peer or router (repeatable; default tcp/127.0.0.1:7447)")
     parser.add_argument("--table", default=None,
-                        help="table preset the sim nodes use (default: the run's, or pool-7ft)")
+                        help="table preset the sim nodes use (default: a network's own, else pool-7ft)")
     parser.add_argument("--layout", default=None, choices=("rack", "random"),
                         help="layout every game starts from (default: the sim node's)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the player's shot noise")
     parser.add_argument("--timeout", type=float, default=30.0, metavar="S",
                         help="seconds without a reply before a sim node counts as gone (default 30)")
     parser.add_argument("--out", default=None, metavar="DIR",
-                        help="with --learn: the online run's folder (default: the run's folder name + '-online', beside it)")
+                        help="with --learn: the online run's folder (default: the run's folder name + '-online', "
+                             "beside it); a folder that holds an online run is continued")
     parser.add_argument("--checkpoint-every", type=int, default=1000, metavar="SHOTS",
                         help="with --learn: shots between checkpoints (default 1000; one more at the end)")
     parser.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
@@ -63,19 +65,15 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--timeout must be positive, got {args.timeout}")
     if args.checkpoint_every < 1:
         raise UserError(f"--checkpoint-every must be at least 1, got {args.checkpoint_every}")
-    from cuelearn.physics import TABLE_NAMES
-    if args.table is not None and args.table not in TABLE_NAMES:
-        raise UserError(f"unknown table {args.table!r}; known: {', '.join(TABLE_NAMES)}")
-
-    from cuelearn.nodes.brains import BUILTIN, make_brain
+    from cuelearn.nodes.brain import make_brain
     from cuelearn.nodes.player_node import run_player_node
 
     try:
-        brain = make_brain(args.player, table=args.table, rank=args.rank, learn=args.learn, seed=args.seed,
-                           out=args.out, tables=len(tables))
+        brain = make_brain(args.player, rank=args.rank, learn=args.learn, seed=args.seed, out=args.out,
+                           tables=len(tables), table=args.table)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    if args.player not in BUILTIN:
+    if hasattr(brain.player, "learner"):
         # The paper's network is tiny: one shot's forward pass or back-propagation step is far
         # faster on one thread than spread over several that fight the sim nodes for the cores.
         import torch

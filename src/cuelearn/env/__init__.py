@@ -7,17 +7,16 @@
 (75,)
 
 ``PoolEnv`` (single), ``PoolVectorEnv`` (native vector env, one
-``simulate_batch`` per step), the encodings (``encodings``) and the
-registration (``registration``). Importing this package registers
+``simulate_batch`` per step; its tables' state by ``get_state`` /
+``set_state``) and the registration (``registration``); the encodings live in
+``cuelearn.encodings``. Importing this package registers
 ``cuelearn/Pool-v0``.
 """
 
-from .encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding, make_action, make_observation
 from .pool_env import PoolEnv
 from .registration import ENV_ID, register_envs
 from .vector_env import PoolVectorEnv
 
 register_envs()
 
-__all__ = ["PoolEnv", "PoolVectorEnv", "ObservationEncoding", "ActionEncoding", "make_observation", "make_action",
-           "OBSERVATIONS", "ACTIONS", "ENV_ID", "register_envs"]
+__all__ = ["PoolEnv", "PoolVectorEnv", "ENV_ID", "register_envs"]

@@ -31,10 +31,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ..game import PoolGame, TurnOutcome, layout_from_spec, random_layout
+from ..game import LAYOUT_NAMES, PoolGame, TurnOutcome, layout_from_spec, random_layout
 from ..game.layout import Layout
 from ..physics import BallParams
-from .encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
+from ..encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
 
 __all__ = ["PoolEnv", "step_info", "reset_info", "resolve_layout"]
 
@@ -90,7 +90,7 @@ class PoolEnv(gym.Env):
             raise ValueError(f"unknown render_mode {render_mode!r}; use 'rgb_array' or None")
         self.game = PoolGame(table, "rack", max_shots=max_shots, max_speed=max_speed)
         # a file layout is read once here, so a bad file fails at construction
-        self.layout = layout if (isinstance(layout, str) and layout in ("rack", "random")) \
+        self.layout = layout if (isinstance(layout, str) and layout in LAYOUT_NAMES) \
             else layout_from_spec(layout, self.game.table)
         self.obs_encoding = ObservationEncoding(observation, self.game.table)
         self.act_encoding = ActionEncoding(action)

@@ -28,8 +28,14 @@ reds potted.
 ``games`` still hands out one ``PoolGame`` per table (``render()`` and the
 experiments use them): reading it brings the games up to date with the
 arrays, and the next ``step`` or ``reset`` takes the games' states back, so
-code that changes a game between steps (``experiments.common.restore_tables``)
-keeps working. A loop that never reads ``games`` pays nothing for them.
+code that changes a game between steps keeps working. A loop that never
+reads ``games`` pays nothing for them; ``balls()`` reads the positions
+straight from the arrays.
+
+``get_state()`` / ``set_state(state)``: everything that decides the tables'
+future (balls, shots, scores, the white's start spots, layouts, the
+sub-envs' generators, pending autoresets), as named arrays and a JSON-able
+part, so that a run can be checkpointed and resumed exactly.
 
 Autoreset: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default, declared in
 ``metadata["autoreset_mode"]``): the step after a sub-env terminates or
@@ -47,9 +53,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..game import BALL_IDS, WHITE, PoolGame, score_and_settle, turn_end
+from ..game import BALL_IDS, LAYOUT_NAMES, WHITE, PoolGame, score_and_settle, turn_end
 from ..physics import BallState, simulate_batch
-from .encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
+from ..encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
 from .pool_env import METADATA, reset_info, resolve_layout
 
 __all__ = ["PoolVectorEnv"]
@@ -95,7 +101,7 @@ class PoolVectorEnv(VectorEnv):
         g0 = self._games[0]
         self.table = g0.table
         self.max_shots = g0.max_shots
-        self.layout = layout if (isinstance(layout, str) and layout in ("rack", "random")) \
+        self.layout = layout if (isinstance(layout, str) and layout in LAYOUT_NAMES) \
             else layout_from_spec(layout, self.table)
         self.obs_encoding = ObservationEncoding(observation, self.table)
         self.act_encoding = ActionEncoding(action)
@@ -180,6 +186,59 @@ class PoolVectorEnv(VectorEnv):
     def sub_np_random(self) -> tuple:
         """Each sub-env's generator (None before its first reset)."""
         return tuple(self._rngs)
+
+    def balls(self) -> list:
+        """``encodings.Balls`` of every table as it stands (before the next step)."""
+        from ..encodings import balls_from_arrays
+
+        self._take_games_back()
+        return balls_from_arrays(self._pos, self._motion, self.table)
+
+    def get_state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """(arrays, JSON-able dict): the state ``set_state`` puts back."""
+        self._take_games_back()
+        arrays = {"pos": self._pos.copy(), "vel": self._vel.copy(), "spin": self._spin.copy(),
+                  "motion": self._motion.copy(), "pocket": self._pocket.copy(),
+                  "white_start": self._white_start.copy(), "total": self._total.copy(),
+                  "shots": self._shots.copy(), "over": self._over.copy(), "autoreset": self._autoreset.copy()}
+        info = {"layouts": [g.layout.to_dict() for g in self._games],
+                "rngs": [r.bit_generator.state if r is not None else None for r in self._rngs]}
+        return arrays, info
+
+    def set_state(self, arrays: dict[str, np.ndarray], info: dict) -> None:
+        """Put the tables back as ``get_state`` found them; ValueError (one
+        sentence) when the state is of another number of tables."""
+        from ..game import parse_layout
+
+        N = self.num_envs
+        if len(info.get("layouts", ())) != N or arrays["pos"].shape[0] != N:
+            raise ValueError(f"the saved state has {arrays['pos'].shape[0]} tables but the env has {N}")
+        for i, (g, lay) in enumerate(zip(self._games, info["layouts"])):
+            g.reset(layout=parse_layout(lay))
+            saved = info["rngs"][i]
+            if saved is None:
+                self._rngs[i] = None
+            else:
+                if self._rngs[i] is None:
+                    self._rngs[i], _ = seeding.np_random(0)
+                self._rngs[i].bit_generator.state = saved
+        self._pos = np.array(arrays["pos"], dtype=np.float64)
+        self._vel = np.array(arrays["vel"], dtype=np.float64)
+        self._spin = np.array(arrays["spin"], dtype=np.float64)
+        self._motion = np.array(arrays["motion"], dtype=np.int64)
+        self._pocket = np.array(arrays["pocket"], dtype=np.int64)
+        self._white_start = np.array(arrays["white_start"], dtype=np.float64)
+        self._total = np.array(arrays["total"], dtype=np.float64)
+        self._shots = np.array(arrays["shots"], dtype=np.int64)
+        self._over = np.array(arrays["over"], dtype=bool)
+        self._autoreset = np.array(arrays["autoreset"], dtype=bool)
+        self._obs = self.obs_encoding.encode_batch(self._pos, self._motion)
+        self._games_current = False
+        self._games_out = False
+
+    def observations(self) -> np.ndarray:
+        """The current observation of every table (a copy)."""
+        return self._obs.copy()
 
     # ------------------------------------------------------------ API
 

@@ -1,8 +1,8 @@
 """Evaluation: a player plays whole games on held-out layouts; per-shot rates
 and shots to clear, each with a 95% confidence interval.
 
-Players (``make_player``): ``random``, ``expert``, or a run folder / weights
-file of a trained network. A network plays as the paper's player does
+Players come from the one loader (``agents.load_player(spec)``). A network
+plays as the paper's player does
 (section 2.1.4): the shot is drawn from the Gaussian about its output with
 the spread of its rank and its confidence, and the confidence follows the
 player's rule shot by shot (``Exploration``); its weights are frozen. Each
@@ -38,12 +38,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..agents.exploration import Exploration
-from ..agents.expert import Expert
-from ..agents.players import ExpertPlayer, NetworkPlayer, Player, RandomPlayer
-from .common import balls_of_tables, eval_seed, make_vector_env
+from ..agents.players import Player, Transition
+from ..game import LAYOUT_NAMES
+from .common import eval_seed, make_vector_env
 
-__all__ = ["make_player", "evaluate_player", "bootstrap_ci", "METRICS", "EvalResult", "format_table"]
+__all__ = ["evaluate_player", "bootstrap_ci", "METRICS", "EvalResult", "format_table"]
 
 METRICS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate")
 N_BOOT = 2000
@@ -69,33 +68,6 @@ class EvalResult:
         return out
 
 
-def make_player(spec: str, *, rank: float | None = None, greedy: bool = False, max_speed: float = 6.0
-                ) -> tuple[Player, dict]:
-    """The player named by ``spec`` and the settings it needs (observation,
-    action, table, max_speed). ValueError for a file that is not cuelearn weights."""
-    if spec == "random":
-        return RandomPlayer("vector"), {"observation": "tuples", "action": "vector", "max_speed": max_speed}
-    if spec == "expert":
-        p = ExpertPlayer(Expert(max_speed=max_speed), rank=float(rank or 0.0), action_encoding="vector")
-        return p, {"observation": "tuples", "action": "vector", "max_speed": max_speed}
-    from ..agents.checkpoint import load_weights
-
-    learner, info = load_weights(spec)
-    speed = float(info.get("max_speed", max_speed))
-    r = float(info.get("rank", 0.0) if rank is None else rank)
-    conf = float(info.get("confidence", 1.0))
-    # the run's own confidence rule (older weights carry none: the defaults)
-    expl = Exploration(rank=r, explore=0.0 if greedy else 1.0, confidence=min(1.0, max(0.0, conf)),
-                       step=float(info.get("confidence_step", Exploration.step)),
-                       target_success=float(info.get("target_success", Exploration.target_success)),
-                       max_speed=speed)
-    player = NetworkPlayer(learner, expl, action_encoding=info.get("action", "vector"), name=str(spec))
-    settings = {"observation": info.get("observation", "tuples"), "action": info.get("action", "vector"),
-                "table": info.get("table", "pool-7ft"), "max_speed": speed, "rank": r, "confidence": conf,
-                "greedy": bool(greedy)}
-    return player, settings
-
-
 def bootstrap_ci(num: np.ndarray, den: np.ndarray | None, rng: np.random.Generator, n_boot: int = N_BOOT
                  ) -> dict:
     """Mean (sum num / sum den, or mean num) and the 95% percentile interval
@@ -117,25 +89,21 @@ def bootstrap_ci(num: np.ndarray, den: np.ndarray | None, rng: np.random.Generat
 
 
 def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: str = "random",
-                    observation: str = "tuples", action: str = "vector", table: str = "pool-7ft",
-                    max_shots: int = 300, max_speed: float = 6.0, num_envs: int = 16,
-                    progress: bool = False, settings: dict | None = None) -> EvalResult:
-    """Play ``games`` games with ``player`` and measure it (module docstring)."""
-    if layouts not in ("random", "rack"):
-        raise ValueError(f"layouts must be 'random' or 'rack', got {layouts!r}")
+                    max_shots: int = 300, num_envs: int = 16, progress: bool = False) -> EvalResult:
+    """Play ``games`` games with ``player`` on its table and encodings, and measure it (module docstring)."""
+    if layouts not in LAYOUT_NAMES:
+        raise ValueError(f"layouts must be one of {', '.join(LAYOUT_NAMES)}, got {layouts!r}")
     if int(games) < 1:
         raise ValueError(f"games must be >= 1, got {games}")
     n_tab = max(1, min(int(num_envs), int(games)))
-    env = make_vector_env(n_tab, observation, action, table, max_shots, layouts, max_speed)
+    env = make_vector_env(n_tab, player.observation, player.action, player.table, max_shots, layouts,
+                          player.max_speed)
+    tables = env.unwrapped
     rng = np.random.default_rng([int(seed), 0xE7A1])
-    g_shots = np.zeros(games, dtype=np.int64)
-    g_pots = np.zeros(games, dtype=np.int64)  # shots that potted >= 1 red
-    g_white = np.zeros(games, dtype=np.int64)
-    g_nohit = np.zeros(games, dtype=np.int64)
-    g_reward = np.zeros(games, dtype=np.float64)
-    g_cleared = np.zeros(games, dtype=bool)
-    seeds = [eval_seed(seed, g) for g in range(n_tab)]
-    obs, _ = env.reset(seed=seeds)
+    per_game = {"shots": np.zeros(games, dtype=np.int64), "pots": np.zeros(games, dtype=np.int64),
+                "white": np.zeros(games, dtype=np.int64), "no_hit": np.zeros(games, dtype=np.int64),
+                "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool)}
+    obs, _ = env.reset(seed=[eval_seed(seed, g) for g in range(n_tab)])
     game_of = np.arange(n_tab)  # game played on each table; -1: idle
     next_game = n_tab
     t0 = time.perf_counter()
@@ -145,38 +113,28 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
         from tqdm import tqdm
 
         bar = tqdm(total=games, unit="game", desc=f"evaluate {player.name}", dynamic_ncols=True)
-    live = isinstance(player, NetworkPlayer) and player.exploration.explore > 0
-    conf0 = player.exploration.confidence if live else 0.0
-    conf = np.full(n_tab, conf0)
     try:
         while np.any(game_of >= 0):
-            balls = balls_of_tables(env) if player.needs_balls else None
-            if live:
-                actions = player.act(obs, balls, rng, conf)
-            else:
-                actions = player.act(obs, balls, rng)
-            obs, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
-            if live:
-                conf = player.exploration.next_confidence(conf, np.asarray(rewards) > 0)
-            potted, white, hit = info["potted"], info["white_potted"], info["hit_red"]
+            balls = tables.balls() if player.needs_balls else None
+            actions = player.act(obs, balls, rng)
+            next_obs, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
             done = np.asarray(terms) | np.asarray(truncs)
+            player.observe(Transition(obs, actions, rewards, balls, done=done))
+            obs = next_obs
             reset_mask = np.zeros(n_tab, dtype=bool)
             new_seeds = [None] * n_tab
-            for i in range(n_tab):
+            for i in np.flatnonzero(game_of >= 0):
                 g = game_of[i]
-                if g < 0:
-                    continue
                 total += 1
-                g_shots[g] += 1
-                g_pots[g] += int(len(potted[i]) > 0)
-                g_white[g] += int(bool(white[i]))
-                g_nohit[g] += int(not bool(hit[i]))
-                g_reward[g] += float(rewards[i])
+                per_game["shots"][g] += 1
+                per_game["pots"][g] += int(len(info["potted"][i]) > 0)
+                per_game["white"][g] += int(bool(info["white_potted"][i]))
+                per_game["no_hit"][g] += int(not bool(info["hit_red"][i]))
+                per_game["reward"][g] += float(rewards[i])
                 if done[i]:
-                    g_cleared[g] = bool(terms[i])
+                    per_game["cleared"][g] = bool(terms[i])
                     if bar is not None:
                         bar.update(1)
-                    conf[i] = conf0
                     if next_game < games:
                         game_of[i] = next_game
                         new_seeds[i] = eval_seed(seed, next_game)
@@ -192,20 +150,18 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
         env.close()
     seconds = time.perf_counter() - t0
     brng = np.random.default_rng([int(seed), 0xB007])
+    g = per_game
     metrics = {
-        "pot_rate": bootstrap_ci(g_pots, g_shots, brng),
-        "white_potted_rate": bootstrap_ci(g_white, g_shots, brng),
-        "no_hit_rate": bootstrap_ci(g_nohit, g_shots, brng),
-        "mean_reward": bootstrap_ci(g_reward, g_shots, brng),
-        "shots_to_clear": bootstrap_ci(g_shots, None, brng),
-        "cleared_rate": bootstrap_ci(g_cleared.astype(float), None, brng),
+        "pot_rate": bootstrap_ci(g["pots"], g["shots"], brng),
+        "white_potted_rate": bootstrap_ci(g["white"], g["shots"], brng),
+        "no_hit_rate": bootstrap_ci(g["no_hit"], g["shots"], brng),
+        "mean_reward": bootstrap_ci(g["reward"], g["shots"], brng),
+        "shots_to_clear": bootstrap_ci(g["shots"], None, brng),
+        "cleared_rate": bootstrap_ci(g["cleared"].astype(float), None, brng),
     }
-    per_game = {"shots": g_shots, "pots": g_pots, "white": g_white, "no_hit": g_nohit, "reward": g_reward,
-                "cleared": g_cleared}
-    st = dict(settings or {})
-    st.update(games=int(games), seed=int(seed), layouts=layouts, max_shots=int(max_shots), tables=n_tab,
-              observation=observation, action=action)
-    return EvalResult(player.name, per_game, metrics, int(total), seconds, st)
+    settings = player.describe()
+    settings.update(games=int(games), seed=int(seed), layouts=layouts, max_shots=int(max_shots), tables=n_tab)
+    return EvalResult(player.name, per_game, metrics, int(total), seconds, settings)
 
 
 def format_table(results: list[EvalResult]) -> str:

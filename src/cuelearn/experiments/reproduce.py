@@ -37,7 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import EvalResult, evaluate_player, make_player
+from ..agents import load_player
+from .evaluate import EvalResult, evaluate_player
 from .report import md_table, machine_line, num_ci, pct_ci, read_csv, write_section
 from .train import TrainConfig, Trainer
 
@@ -86,11 +87,8 @@ def ensure_run(cfg: TrainConfig, folder, progress: bool = True) -> dict:
     return Trainer(cfg, folder).run(progress=progress)
 
 
-def _evaluate(spec: str, games: int, seed: int = 0, layouts: str = "random", **kw) -> EvalResult:
-    player, st = make_player(spec, **kw)
-    return evaluate_player(player, games=games, seed=seed, layouts=layouts, observation=st["observation"],
-                           action=st["action"], table=st.get("table", "pool-7ft"),
-                           max_speed=st.get("max_speed", 6.0), settings=st)
+def _evaluate(spec: str, games: int, seed: int = 0, layouts: str = "random") -> EvalResult:
+    return evaluate_player(load_player(spec), games=games, seed=seed, layouts=layouts)
 
 
 def _eval_row(label: str, r: EvalResult) -> list:
@@ -114,8 +112,8 @@ def _table1(cfg: ReproduceConfig, runs: Path, figs: Path, baselines: dict) -> tu
     results: dict = {}
     for method in METHODS:
         for seed in range(cfg.seeds):
-            tc = TrainConfig(method=method, shots=cfg.shots, seed=seed, num_envs=1, layout="rack",
-                             checkpoint_every=max(500, cfg.shots // 10), **cfg.extra)
+            tc = TrainConfig.preset("paper", method=method, shots=cfg.shots, seed=seed, num_envs=1, layout="rack",
+                                    checkpoint_every=max(500, cfg.shots // 10), **cfg.extra)
             folder = runs / "table1" / f"{method}-s{seed}"
             meta = ensure_run(tc, folder, cfg.progress)
             ev = _evaluate(str(folder), cfg.eval_games)
@@ -150,7 +148,7 @@ def _table1(cfg: ReproduceConfig, runs: Path, figs: Path, baselines: dict) -> tu
                f"player's in the second table.\n")
     text = [f"### Table 1: white ball potted\n\nCommand: `{_cmd(cfg, 'table1')}` ({cfg.shots} shots per run, "
             f"{cfg.seeds} seeds per method, one table, games from the rack, "
-            f"{TrainConfig().target_success:g} target success, default network).\n",
+            f"{TrainConfig().player.exploration.target_success:g} target success, default network).\n",
             md_table(["training", "paper: accumulated", "paper: last game", "ours: accumulated (per seed)",
                       "ours: last game (per seed)"], rows),
             "\nAccumulated: white potted / all shots of the run. Last game: the run's last finished game.\n",
@@ -215,17 +213,16 @@ def _fig4(cfg: ReproduceConfig, results: dict, figs: Path, baselines_rack: dict)
 
 def _aim_stats(folder: Path, n: int = 512) -> dict:
     """Where the network aims (its output, no noise) on held-out random layouts."""
-    from ..agents.actions import decode_actions
-    from ..agents.checkpoint import load_weights
-    from ..env import ObservationEncoding
+    from ..agents.network_player import NetworkPlayer
+    from ..encodings import ObservationEncoding, decode_actions
     from ..game import random_layout
     from .common import eval_seed
 
-    learner, info = load_weights(folder)
-    enc = ObservationEncoding(info.get("observation", "tuples"), info.get("table", "pool-7ft"))
+    player = NetworkPlayer.from_weights(folder)
+    enc = ObservationEncoding(player.observation, player.table)
     rng = np.random.default_rng(eval_seed(999, 0))
     obs = np.stack([enc.encode(random_layout(rng).to_state()) for _ in range(n)])
-    _, ang = decode_actions(learner.predict(obs), info.get("action", "vector"))
+    _, ang = decode_actions(player.learner.predict(obs), player.action)
     return {"angles": ang, "left": float(np.mean(np.cos(ang) < 0)), "up": float(np.mean(np.sin(ang) > 0)),
             "resultant": float(np.hypot(np.cos(ang).mean(), np.sin(ang).mean()))}
 
@@ -239,9 +236,10 @@ def _study(cfg: ReproduceConfig, runs: Path, figs: Path, name: str, values: tupl
     for v in values:
         for seed in range(cfg.seeds):
             kw = {key: v}
-            tc = TrainConfig(method=cfg.study_method, shots=cfg.shots, seed=seed, num_envs=16,
-                             checkpoint_every=max(500, cfg.shots // 4 if v in ("bgr", "gray") else cfg.shots // 10),
-                             **kw, **cfg.extra)
+            tc = TrainConfig.preset(
+                "paper", method=cfg.study_method, shots=cfg.shots, seed=seed, num_envs=16,
+                checkpoint_every=max(500, cfg.shots // 4 if v in ("bgr", "gray") else cfg.shots // 10),
+                **kw, **cfg.extra)
             folder = runs / name / f"{v}-s{seed}"
             t0 = time.perf_counter()
             meta = ensure_run(tc, folder, cfg.progress)
@@ -355,25 +353,25 @@ def reproduce(cfg: ReproduceConfig) -> Path:
 # ------------------------------------------------------------------ demo
 def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[int, float]:
     """One game of the trained player (shot limit ``shots``) on a held-out layout, as a GIF."""
-    from ..env import ObservationEncoding
+    from ..agents import Transition
+    from ..encodings import ObservationEncoding, balls_from_state, decode_actions
     from ..game import PoolGame, random_layout
     from ..render import animate_game
     from .common import eval_seed
 
-    player, st = make_player(str(run))
-    game = PoolGame(st.get("table", "pool-7ft"), layout=random_layout(eval_seed(seed, 999_999)), max_shots=shots,
-                    max_speed=st.get("max_speed", 6.0))
-    enc = ObservationEncoding(st["observation"], game.table)
+    player = load_player(str(run))
+    game = PoolGame(player.table, layout=random_layout(eval_seed(seed, 999_999)), max_shots=shots,
+                    max_speed=player.max_speed)
+    enc = ObservationEncoding(player.observation, game.table)
     rng = np.random.default_rng([seed, 0x61F])
     outcomes = []
-    conf = player.exploration.confidence
-    from ..agents.actions import decode_actions
-
     while not game.game_over:
-        act = player.act(enc.encode(game.state)[None], None, rng, np.array([conf]))
-        p, a = decode_actions(act, st["action"])
+        obs = enc.encode(game.state)[None]
+        balls = [balls_from_state(game.state, game.table)] if player.needs_balls else None
+        act = player.act(obs, balls, rng)
+        p, a = decode_actions(act, player.action)
         o = game.play(float(p[0]), float(a[0]), record=True)
-        conf = float(player.exploration.next_confidence(conf, o.reward > 0))
+        player.observe(Transition(obs, act, np.array([o.reward]), balls, done=np.array([o.game_over])))
         outcomes.append(o)
     n = animate_game(outcomes, path, width=320, fps=12, speed=2.0, hold=0.3)
     return n, float(game.total)
@@ -401,7 +399,8 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
         plot_run(folder)
         return m, seconds
 
-    cfg = TrainConfig(method="negative", shots=int(shots), seed=int(seed), num_envs=16, layout="random")
+    cfg = TrainConfig.preset("paper", method="negative", shots=int(shots), seed=int(seed), num_envs=16,
+                             layout="random")
     meta, t_train = train_and_plot(cfg, run)
     for name in ("learning_curve.png", "fig4_games.png"):
         shutil.copyfile(run / name, figs / f"demo_{name}")
@@ -416,7 +415,7 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
         players.append((str(strong), f"trained network, cuelearn preset ({strong_shots:,} shots)"))
     for spec, label in players + [("random", "random"), ("expert", "expert")]:
         evals[label] = _evaluate(spec, games, seed=seed)
-    greedy = _evaluate(str(run), games, seed=seed, greedy=True)
+    greedy = _evaluate(f"{run}:greedy=true", games, seed=seed)
     gif_line = ""
     if gif:
         shown = strong if strong_meta is not None else run
@@ -437,10 +436,11 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
         strong_text = f"""
 The cuelearn preset (`cuelearn train --preset cuelearn`, see docs/players.md):
 the paper's negative-neutral scheme and network with tanh hidden layers,
-learning rate {strong_cfg.learning_rate}, replay of the expert's targets in minibatches of
-{strong_cfg.replay_batch}, every target learned with its three mirror images, an expert that
+learning rate {strong_cfg.player.network.learning_rate}, replay of the expert's targets in minibatches of
+{strong_cfg.player.reinforcement.replay_batch}, every target learned with its three mirror images, an expert that
 keeps to the first red on the table and brings the white to it at
-{strong_cfg.arrive_speed} m/s, confidence step {strong_cfg.confidence_step}: {strong_meta['shots']} shots on
+{strong_cfg.player.expert.arrive_speed} m/s, confidence step {strong_cfg.player.exploration.confidence_step}:
+{strong_meta['shots']} shots on
 {strong_cfg.num_envs} tables, wall time {t_strong:.1f} s. During training: reward
 {ss['mean_reward']:+.2f} per shot, white potted {100 * ss['white_potted_rate']:.1f}%, no red hit
 {100 * ss['no_hit_rate']:.1f}%.
@@ -452,7 +452,7 @@ keeps to the first red on the table and brings the white to it at
 Command: `cuelearn demo` (what `make demo` runs). Machine: {machine_line()}.
 
 Training: tuples in (75), vector out (3), 75-150-100-20-3 sigmoid network,
-learning rate {cfg.learning_rate}, momentum {cfg.momentum}, negative
+learning rate {cfg.player.network.learning_rate}, momentum {cfg.player.network.momentum}, negative
 reinforcement (the expert's shot is the target when the white is potted),
 {meta['shots']} shots on {cfg.num_envs} tables played side by side, games from
 seeded random layouts. Wall time {t_train:.1f} s including set-up

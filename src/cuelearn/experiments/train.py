@@ -1,181 +1,100 @@
-"""Training: the paper's network learning online on the native vector env.
+"""Training: a network player learning online on the native vector env.
 
 One step plays one shot on each of ``num_envs`` tables (one
-``simulate_batch`` call). The order of work in a step:
+``simulate_batch`` call)::
 
-1. the network reads the B observations in one forward pass (the weights as
-   they are after every earlier shot); the shots played are drawn about its
-   outputs with the spread of the confidence at the start of the step;
-2. the env plays the B shots;
-3. the B transitions are learned **one at a time, in table order**: each is
-   one back-propagation step on one sample (when its method makes a target),
-   followed by the confidence update, exactly as if the B shots had been
-   played one after another on one table.
+    actions = player.act(obs, balls, rng)                 # one forward pass, shots drawn about it
+    obs2, rewards, terms, truncs, info = env.step(actions)
+    updates = player.observe(Transition(obs, actions, rewards, balls))   # learn, shot by shot
+    log one row per shot; start new games at once on the tables whose game ended
 
-So "shot by shot" here is sequential per transition, not per batch: every
-shot gets its own update with the paper's learning rate and momentum, and
-the only difference from one table is that the B actions of a step were
-chosen by weights at most B - 1 updates older (16 updates out of thousands at
-the default B = 16). Averaging the B gradients into one step would instead
-divide the number of updates by B and change what the paper's learning rate
-and momentum mean.
+The player (``agents.NetworkPlayer``) learns the B shots of a step one at a
+time, in table order, with the paper's learning rate and momentum, exactly as
+if they had been played one after another on one table: the only difference
+from one table is that the B actions of a step were chosen by weights at most
+B - 1 updates older. Averaging the B gradients into one step would divide the
+number of updates by B and change what the paper's learning rate and momentum
+mean.
 
-Tables whose game ended are reset at once (not at the env's next step), so
-every step is a real shot on every table; the run's length is rounded up to
-a whole number of steps.
-
-Files in the run folder (``out``):
-
-* ``config.json`` (the ``TrainConfig``), ``metadata.json`` (progress and the
-  run's summary, rewritten at each checkpoint);
-* ``model.safetensors`` (the network, loadable by ``load_weights``),
-  ``checkpoint.safetensors`` (weights, momentum buffers, replay buffer, the
-  tables' ball states, and in its header every generator state and counter);
-* ``shots.csv`` (one row per shot), ``games.csv`` (one row per finished game);
-* ``learning_curve.png``, ``fig4_games.png`` (plots, at the end).
-
-Checkpoints every ``checkpoint_every`` shots (atomic writes): a kill loses at
-most the shots since the last one; Ctrl-C or SIGTERM stops at the end of the
-current step and checkpoints first. ``resume=True`` truncates the logs to the
-checkpoint and continues: the tables, the network, the optimiser and every
-generator are restored, so the resumed run plays and learns the same shots
-as a run that was never stopped.
+The run folder (``agents.RunFolder``) holds the config, weights, checkpoint,
+metadata and logs. Checkpoints every ``checkpoint_every`` shots (atomic
+writes): a kill loses at most the shots since the last one; Ctrl-C or
+SIGTERM stops at the end of the current step and checkpoints first.
+``resume=True`` continues from the checkpoint: the player (weights, momentum,
+replay, confidence), the tables (``PoolVectorEnv.get_state``) and every
+generator are restored, so the resumed run plays and learns the same shots as
+a run that was never stopped.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import os
 import signal
+import threading
 import time
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from ..agents.checkpoint import (atomic_write_json, load_checkpoint, save_checkpoint, save_weights)
-from ..agents.exploration import Exploration
-from ..agents.reinforcement import METHODS, reinforcement_for_run
-from .common import TRAIN_SEED_LIMIT, balls_of_tables, done_reset, make_vector_env, observe_tables, restore_tables, \
-    snapshot_tables
+from ..agents.config import NetworkPlayerConfig
+from ..agents.players import Transition
+from ..agents.run_folder import RunFolder
+from ..configs import from_dict, leaf_overrides, merge, option, to_dict, validate
+from ..game import LAYOUT_NAMES
+from .common import TRAIN_SEED_LIMIT, make_vector_env
 
-__all__ = ["TrainConfig", "Trainer", "train", "SHOT_FIELDS", "GAME_FIELDS", "run_summary", "PRESETS"]
-
-SHOT_FIELDS = ("shot", "table", "game", "game_shot", "power", "angle", "mean_power", "mean_angle", "reward",
-               "first_hit", "hit_red", "reds_potted", "white_potted", "target", "loss", "confidence")
-GAME_FIELDS = ("game", "table", "first_shot", "end_shot", "shots", "total", "reds_potted", "white_potted",
-               "no_hit", "cleared")
-
-OBS_CHOICES = ("tuples", "positions", "gray", "bgr")
-ACTION_CHOICES = ("vector", "angle")
+__all__ = ["TrainConfig", "Trainer", "train", "run_summary", "PRESETS"]
 
 
 @dataclass
 class TrainConfig:
-    """A training run (``TrainConfig.preset`` builds one from ``PRESETS``). Defaults: the paper's best configuration (tuples in,
-    vector out, 150-100-20 sigmoid network), positive reinforcement, games
-    from seeded random layouts (``layout="rack"`` for the paper's racked
-    start; evaluation is on held-out random layouts, see ``common``)."""
+    """A training run: the player it trains (``player``) and how (the rest).
+    Defaults: the paper's best configuration (tuples in, vector out,
+    150-100-20 sigmoid network, positive reinforcement) on 16 tables, games
+    from seeded random layouts (evaluation is on held-out ones)."""
 
-    method: str = "positive"
-    shots: int = 5000
-    seed: int = 0
-    num_envs: int = 16
-    observation: str = "tuples"
-    action: str = "vector"
-    table: str = "pool-7ft"
-    layout: str = "random"
-    max_shots: int = 300
-    max_speed: float = 6.0
-    hidden: tuple[int, ...] = (150, 100, 20)
-    learning_rate: float = 0.2
-    momentum: float = 0.6
-    init: str = "glorot"
-    center_inputs: bool = True
-    activation: str = "sigmoid"
-    rank: float = 0.0
-    confidence_step: float = 0.01
-    target_success: float = 0.2
-    arrive_speed: float = 1.0
-    expert_choice: str = "first"
-    expert_prefer_clear: bool = True
-    replay_size: int = 0
-    replay_steps: int = 1
-    replay_targets: str = "positive"
-    replay_batch: int = 1
-    symmetry: bool = False
-    checkpoint_every: int = 500
-    torch_threads: int = 1
+    shots: int = option(5000, "shots to train for", lo=1, hi=10 ** 10)
+    seed: int = option(0, "training seed: network, noise and layouts", lo=0, hi=TRAIN_SEED_LIMIT - 1)
+    num_envs: int = option(16, "tables played side by side", lo=1, hi=1024)
+    layout: str = option("random", "how each game starts: seeded random layouts or the rack",
+                         choices=LAYOUT_NAMES)
+    max_shots: int = option(300, "shot limit of a game", lo=1, hi=100_000)
+    checkpoint_every: int = option(500, "shots between checkpoints", lo=1, hi=10 ** 10)
+    torch_threads: int = option(1, "threads PyTorch may use", lo=1, hi=64)
+    player: NetworkPlayerConfig = option(default_factory=NetworkPlayerConfig)
 
     def __post_init__(self) -> None:
-        self.hidden = tuple(int(h) for h in self.hidden)
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
-        if self.observation not in OBS_CHOICES:
-            raise ValueError(f"unknown observation {self.observation!r}; choose one of {', '.join(OBS_CHOICES)}")
-        if self.action not in ACTION_CHOICES:
-            raise ValueError(f"unknown action {self.action!r}; choose one of {', '.join(ACTION_CHOICES)}")
-        if self.layout not in ("rack", "random"):
-            raise ValueError(f"training layout must be 'rack' or 'random', got {self.layout!r}")
-        if int(self.shots) < 1:
-            raise ValueError(f"shots must be >= 1, got {self.shots}")
-        if not 0 <= int(self.seed) < TRAIN_SEED_LIMIT:
-            raise ValueError(f"training seed must be in [0, {TRAIN_SEED_LIMIT}), got {self.seed}")
-        if not 1 <= int(self.num_envs) <= 1024:
-            raise ValueError(f"num_envs must be in 1..1024, got {self.num_envs}")
-        if int(self.checkpoint_every) < 1:
-            raise ValueError(f"checkpoint_every must be >= 1 shot, got {self.checkpoint_every}")
+        validate(self)
 
     def to_dict(self) -> dict:
-        d = asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
+        return to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d, where: str = "training config", complete: bool = False) -> "TrainConfig":
+        return from_dict(cls, d, where=where, complete=complete)
 
     @classmethod
     def preset(cls, name: str = "paper", **overrides) -> "TrainConfig":
-        """The configuration ``PRESETS[name]``, with ``overrides`` on top."""
+        """The configuration ``PRESETS[name]`` with ``overrides`` on top, both
+        as leaf keys (``method="negative"``, ``learning_rate=0.5``)."""
         if name not in PRESETS:
             raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
-        return cls.from_dict({**PRESETS[name], **overrides})
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "TrainConfig":
-        unknown = set(d) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown training config keys: {', '.join(sorted(unknown))}")
-        return cls(**d)
-
-    def network_config(self, input_size: int, output_size: int):
-        from ..agents.network import NetworkConfig
-
-        return NetworkConfig(input_size=input_size, hidden=self.hidden, output_size=output_size,
-                             learning_rate=self.learning_rate, momentum=self.momentum, seed=self.seed,
-                             init=self.init, center_inputs=self.center_inputs, activation=self.activation)
-
-    def player_info(self) -> dict:
-        """What a weights file needs besides the network to play as trained."""
-        return {"observation": self.observation, "action": self.action, "table": self.table,
-                "max_speed": self.max_speed, "method": self.method, "rank": self.rank,
-                "confidence_step": self.confidence_step, "target_success": self.target_success,
-                "arrive_speed": self.arrive_speed, "expert_choice": self.expert_choice,
-                "expert_prefer_clear": self.expert_prefer_clear}
+        return cls.from_dict(merge(leaf_overrides(cls, PRESETS[name]), leaf_overrides(cls, overrides)))
 
 
-# Named configurations. "paper": the paper's best configuration as it
-# describes it (the TrainConfig defaults; the method is chosen per run).
+# Named configurations, as leaf keys. "paper": the paper's best configuration
+# as it describes it (the defaults; the method is chosen per run).
 # "cuelearn": the paper's negative-neutral scheme with what made it learn to
 # aim within a CI-sized run (docs/players.md, "A player that beats the random
-# player"): tanh hidden layers, replay of the expert's targets in minibatches, the
-# table's mirror images, an expert that keeps to the first red on the table
-# and arrives softly (0.5 m/s), and a confidence that follows success five
-# times faster (so a frozen player that keeps failing widens its spread
-# within a few shots instead of a few dozen).
+# player"): tanh hidden layers, replay of the expert's targets in minibatches,
+# the table's mirror images, an expert that keeps to the first red on the
+# table and arrives softly (0.5 m/s), and a confidence that follows success
+# five times faster.
 PRESETS: dict[str, dict] = {
     "paper": {},
     "cuelearn": dict(method="negative-neutral", activation="tanh", learning_rate=0.02, replay_size=20000,
-                     replay_targets="expert", replay_batch=32, symmetry=True, expert_prefer_clear=False,
+                     replay_targets="expert", replay_batch=32, symmetry=True, expert_any_red=True,
                      arrive_speed=0.5, confidence_step=0.05),
 }
 
@@ -213,8 +132,6 @@ class _StopFlag:
         self._old: dict = {}
 
     def __enter__(self):
-        import threading
-
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old[sig] = signal.getsignal(sig)
@@ -234,7 +151,7 @@ class _StopFlag:
 
 @dataclass
 class _TableGames:
-    """Per-table bookkeeping of the game in progress."""
+    """Per-table bookkeeping of the game in progress, for ``games.csv``."""
 
     game: np.ndarray
     first_shot: np.ndarray
@@ -256,10 +173,9 @@ class _TableGames:
 
     @classmethod
     def from_dict(cls, d: dict) -> "_TableGames":
-        return cls(np.array(d["game"], dtype=np.int64), np.array(d["first_shot"], dtype=np.int64),
-                   np.array(d["shots"], dtype=np.int64), np.array(d["total"], dtype=np.float64),
-                   np.array(d["reds"], dtype=np.int64), np.array(d["white"], dtype=np.int64),
-                   np.array(d["no_hit"], dtype=np.int64), int(d["next_game"]))
+        f = {k: np.array(d[k], dtype=np.float64 if k == "total" else np.int64)
+             for k in ("game", "first_shot", "shots", "total", "reds", "white", "no_hit")}
+        return cls(**f, next_game=int(d["next_game"]))
 
 
 class Trainer:
@@ -267,185 +183,124 @@ class Trainer:
 
     def __init__(self, config: TrainConfig, out: str | os.PathLike, *, resume: bool = False,
                  shots: int | None = None):
-        self.out = Path(out)
-        self.resume = resume
-        ckpt = self.out / "checkpoint.safetensors"
+        self.folder = RunFolder(out)
         if resume:
-            if not ckpt.exists():
-                raise FileNotFoundError(f"no checkpoint to resume in {self.out}")
-            try:
-                saved = json.loads((self.out / "config.json").read_text())
-            except (OSError, json.JSONDecodeError) as exc:
-                raise ValueError(f"run folder {self.out} has no readable config.json ({exc})") from None
-            config = TrainConfig.from_dict(saved)
+            saved = self.folder.open_existing()
+            config = TrainConfig.from_dict(saved, where=str(self.folder.config_file), complete=True)
             if shots is not None:
-                config.shots = int(shots)
-        elif ckpt.exists():
-            raise FileExistsError(f"{self.out} already holds a training run; use resume or another folder")
+                config = replace(config, shots=int(shots))
+        else:
+            self.folder.create(config.to_dict())
         self.config = config
         self._build()
+        self.resumed = 0
+        self.interrupted = False
+        self._recent: list[tuple[float, int]] = []
+        offsets = None
+        if resume:
+            offsets = self._load()
+        self.folder.open_logs(offsets)
 
-    # ----------------------------------------------------------------- set-up
     def _build(self) -> None:
         import torch
 
-        from ..agents.actions import action_size
-        from ..agents.network import Learner
+        from ..agents.network_player import NetworkPlayer
 
         c = self.config
-        torch.set_num_threads(max(1, int(c.torch_threads)))
-        self.env = make_vector_env(c.num_envs, c.observation, c.action, c.table, c.max_shots, c.layout, c.max_speed)
-        obs_space = self.env.single_observation_space
-        n_in = int(np.prod(obs_space.shape))
-        self.learner = Learner(c.network_config(n_in, action_size(c.action)))
-        self.exploration = Exploration(rank=c.rank, explore=1.0, confidence=0.0, step=c.confidence_step,
-                                       target_success=c.target_success, max_speed=c.max_speed)
+        torch.set_num_threads(int(c.torch_threads))
+        self.env = make_vector_env(c.num_envs, c.player.observation, c.player.action, c.player.table, c.max_shots,
+                                   c.layout, c.player.max_speed)
+        self.tables = self.env.unwrapped
+        self.player = NetworkPlayer.create(c.player, seed=c.seed, name=str(self.folder.path))
         self.rng = np.random.default_rng([c.seed, 0x5EED])
-        self.reinforcement = reinforcement_for_run(self.learner, c.to_dict(), rng=np.random.default_rng([c.seed, 0xEE]))
         self.obs, _ = self.env.reset(seed=int(c.seed))
-        self.tg = _TableGames.fresh(c.num_envs)
+        self.games = _TableGames.fresh(c.num_envs)
         self.shots_done = 0
         self.games_done = 0
         self.elapsed = 0.0
-        self.resumed = 0
-        self.interrupted = False
-        self._offsets = {"shots.csv": 0, "games.csv": 0}
-        self._recent: list[tuple[float, int]] = []
-        if self.resume:
-            self._load()
-        else:
-            self.out.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(self.out / "config.json", c.to_dict())
-
-    def _load(self) -> None:
-        import torch
-
-        arrays, state = load_checkpoint(self.out / "checkpoint.safetensors")
-        tensors = {k: torch.from_numpy(np.array(v)) for k, v in arrays.items() if k.startswith(("model.", "momentum."))}
-        self.learner.load_tensors(tensors, source=f"checkpoint {self.out}")
-        self.learner.updates = int(state["updates"])
-        self.exploration.confidence = float(state["confidence"])
-        self.rng.bit_generator.state = state["rng"]
-        self.reinforcement.rng.bit_generator.state = state["replay_rng"]
-        self.reinforcement.expert_calls = int(state["expert_calls"])
-        self.reinforcement.load_replay(arrays, int(state["replay_count"]))
-        restore_tables(self.env, arrays, state["tables"])
-        self.obs = observe_tables(self.env)
-        self.tg = _TableGames.from_dict(state["table_games"])
-        self.shots_done = int(state["shots"])
-        self.games_done = int(state["games"])
-        self.elapsed = float(state["elapsed"])
-        self.resumed = int(state.get("resumed", 0)) + 1
-        self._offsets = dict(state["offsets"])
-        for name, off in self._offsets.items():
-            p = self.out / name
-            if p.exists():
-                with open(p, "r+b") as fh:
-                    fh.truncate(int(off))
 
     # ------------------------------------------------------------ checkpoint
     def checkpoint(self) -> None:
         """Write the checkpoint, the weights and the metadata (atomically)."""
-        for fh in (self._shot_fh, self._game_fh):
-            fh.flush()
-            os.fsync(fh.fileno())
-        self._offsets = {"shots.csv": self._shot_fh.tell(), "games.csv": self._game_fh.tell()}
-        env_arrays, tables = snapshot_tables(self.env)
-        tensors = dict(self.learner.tensors())
-        tensors.update(env_arrays)
-        tensors.update(self.reinforcement.replay_arrays())
-        state = {
-            "shots": self.shots_done, "games": self.games_done, "elapsed": self.elapsed, "resumed": self.resumed,
-            "updates": self.learner.updates, "confidence": self.exploration.confidence,
-            "rng": self.rng.bit_generator.state, "replay_rng": self.reinforcement.rng.bit_generator.state,
-            "replay_count": self.reinforcement.replay_count, "expert_calls": self.reinforcement.expert_calls,
-            "tables": tables, "table_games": self.tg.to_dict(), "offsets": self._offsets,
-        }
-        save_checkpoint(self.out / "checkpoint.safetensors", tensors, state)
-        info = self.config.player_info()
-        info["confidence"] = self.exploration.confidence
-        info["shots"] = self.shots_done
-        save_weights(self.out / "model.safetensors", self.learner, info)
-        atomic_write_json(self.out / "metadata.json", self.metadata())
+        tensors, player_state = self.player.state_dict()
+        env_arrays, env_info = self.tables.get_state()
+        tensors.update({f"env.{k}": v for k, v in env_arrays.items()})
+        state = {"player": player_state, "env": env_info, "rng": self.rng.bit_generator.state,
+                 "table_games": self.games.to_dict(), "shots": self.shots_done, "games": self.games_done,
+                 "elapsed": self.elapsed, "resumed": self.resumed}
+        self.folder.save(self.player, tensors, state, self.metadata())
+
+    def _load(self) -> dict:
+        arrays, state = self.folder.load()
+        try:
+            self.player.load_state_dict(arrays, state["player"], source=f"checkpoint {self.folder.path}")
+            self.rng.bit_generator.state = state["rng"]
+            self.tables.set_state({k[4:]: v for k, v in arrays.items() if k.startswith("env.")}, state["env"])
+            self.games = _TableGames.from_dict(state["table_games"])
+            self.shots_done, self.games_done = int(state["shots"]), int(state["games"])
+            self.elapsed = float(state["elapsed"])
+            self.resumed = int(state["resumed"]) + 1
+            offsets = dict(state["offsets"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"checkpoint {self.folder.checkpoint_file} does not fit this run ({exc})") from None
+        self.obs = self.tables.observations()
+        return offsets
 
     def metadata(self, summary: dict | None = None) -> dict:
         from .. import __version__
 
+        r = self.player.reinforcement
         return {
             "cuelearn_version": __version__, "shots": self.shots_done, "games": self.games_done,
             "target_shots": self.config.shots, "elapsed_s": round(self.elapsed, 3),
             "shots_per_s": round(self.shots_done / self.elapsed, 1) if self.elapsed > 0 else None,
-            "updates": self.learner.updates, "expert_calls": self.reinforcement.expert_calls,
-            "confidence": self.exploration.confidence, "resumed": self.resumed,
+            "updates": self.player.learner.updates, "expert_calls": r.expert_calls,
+            "confidence": self.player.exploration.confidence, "resumed": self.resumed,
             "interrupted": self.interrupted, "finished": self.shots_done >= self.config.shots,
             "summary": summary,
         }
 
     # ------------------------------------------------------------------ loop
-    def _open_logs(self) -> None:
-        new_s = not (self.out / "shots.csv").exists() or self._offsets["shots.csv"] == 0
-        new_g = not (self.out / "games.csv").exists() or self._offsets["games.csv"] == 0
-        self._shot_fh = open(self.out / "shots.csv", "a" if not new_s else "w", newline="")
-        self._game_fh = open(self.out / "games.csv", "a" if not new_g else "w", newline="")
-        self._shot_w = csv.writer(self._shot_fh)
-        self._game_w = csv.writer(self._game_fh)
-        if new_s:
-            self._shot_w.writerow(SHOT_FIELDS)
-        if new_g:
-            self._game_w.writerow(GAME_FIELDS)
-
     def _step(self) -> None:
-        c = self.config
-        B = c.num_envs
-        obs = self.obs
-        balls = balls_of_tables(self.env) if c.method != "positive" else [None] * B
-        means = self.learner.predict(obs)
-        from ..agents.actions import decode_actions, encode_shots
-
-        mp, ma = decode_actions(means, c.action)
-        p, a = self.exploration.sample(mp, ma, self.rng)
-        actions = encode_shots(p, a, c.action)
+        obs, player = self.obs, self.player
+        balls = self.tables.balls() if player.needs_balls else None
+        actions = player.act(obs, balls, self.rng)
         next_obs, rewards, terms, truncs, info = self.env.step(actions.astype(np.float32))
-        first_hit = info.get("first_hit")
-        hit_red = info.get("hit_red")
-        potted = info.get("potted")
-        white = info.get("white_potted")
-        tg = self.tg
-        for i in range(B):
-            r = float(rewards[i])
-            upd = self.reinforcement.learn(obs[i], actions[i], r, balls[i])
-            conf = self.exploration.update(r > 0)
-            n_pot = len(potted[i]) if potted is not None and potted[i] is not None else 0
-            wp = bool(white[i]) if white is not None else False
-            hr = bool(hit_red[i]) if hit_red is not None else False
-            tg.shots[i] += 1
-            tg.total[i] += r
-            tg.reds[i] += n_pot
-            tg.white[i] += int(wp)
-            tg.no_hit[i] += int(not hr)
-            self._shot_w.writerow((
-                self.shots_done, i, int(tg.game[i]), int(tg.shots[i]), f"{p[i]:.5f}", f"{a[i]:.5f}",
-                f"{mp[i]:.5f}", f"{ma[i]:.5f}", f"{r:g}", first_hit[i] if first_hit is not None and first_hit[i] else "",
-                int(hr), n_pot, int(wp), upd.source or "", "" if math.isnan(upd.loss) else f"{upd.loss:.6f}",
-                f"{conf:.5f}"))
+        updates = player.observe(Transition(obs, actions, rewards, balls))
+        done = np.asarray(terms) | np.asarray(truncs)
+        self._log(rewards, info, updates, terms, done)
+        if done.any():  # new games at once, so that every step is a real shot on every table
+            next_obs, _ = self.env.reset(options={"reset_mask": done})
+        self.obs = next_obs
+
+    def _log(self, rewards, info, updates, terms, done) -> None:
+        g, last = self.games, self.player.last
+        first_hit, potted = info["first_hit"], info["potted"]
+        for i in range(rewards.shape[0]):
+            r, upd = float(rewards[i]), updates[i]
+            n_pot, wp, hr = len(potted[i]), bool(info["white_potted"][i]), bool(info["hit_red"][i])
+            g.shots[i] += 1
+            g.total[i] += r
+            g.reds[i] += n_pot
+            g.white[i] += int(wp)
+            g.no_hit[i] += int(not hr)
+            self.folder.log_shot((
+                self.shots_done, i, int(g.game[i]), int(g.shots[i]), f"{last['power'][i]:.5f}",
+                f"{last['angle'][i]:.5f}", f"{last['mean_power'][i]:.5f}", f"{last['mean_angle'][i]:.5f}", f"{r:g}",
+                first_hit[i] or "", int(hr), n_pot, int(wp), upd.source or "",
+                "" if math.isnan(upd.loss) else f"{upd.loss:.6f}", f"{upd.confidence:.5f}"))
             self._recent.append((r, int(wp)))
             self.shots_done += 1
-        done = np.asarray(terms) | np.asarray(truncs)
-        if done.any():
-            for i in np.flatnonzero(done):
-                cleared = bool(terms[i])
-                self._game_w.writerow((int(tg.game[i]), int(i), int(tg.first_shot[i]), self.shots_done - B + int(i),
-                                       int(tg.shots[i]), f"{tg.total[i]:g}", int(tg.reds[i]), int(tg.white[i]),
-                                       int(tg.no_hit[i]), int(cleared)))
-                self.games_done += 1
-                tg.game[i] = tg.next_game
-                tg.next_game += 1
-                tg.first_shot[i] = self.shots_done
-                tg.shots[i] = tg.total[i] = tg.reds[i] = tg.white[i] = tg.no_hit[i] = 0
-            next_obs = done_reset(self.env, done)
-        self.obs = next_obs
-        if len(self._recent) > 2000:
-            del self._recent[:-500]
+        B = rewards.shape[0]
+        for i in np.flatnonzero(done):
+            self.folder.log_game((int(g.game[i]), int(i), int(g.first_shot[i]), self.shots_done - B + int(i),
+                               int(g.shots[i]), f"{g.total[i]:g}", int(g.reds[i]), int(g.white[i]),
+                               int(g.no_hit[i]), int(bool(terms[i]))))
+            self.games_done += 1
+            g.game[i], g.first_shot[i] = g.next_game, self.shots_done
+            g.next_game += 1
+            g.shots[i] = g.total[i] = g.reds[i] = g.white[i] = g.no_hit[i] = 0
+        del self._recent[:-500]
 
     def run(self, progress: bool = True, stop_after: int | None = None) -> dict:
         """Train to ``config.shots`` (or stop after ``stop_after`` more shots);
@@ -453,9 +308,8 @@ class Trainer:
         from tqdm import tqdm
 
         c = self.config
-        self._open_logs()
         bar = tqdm(total=c.shots, initial=min(self.shots_done, c.shots), unit="shot", disable=not progress,
-                   dynamic_ncols=True, desc=f"train {c.method}", smoothing=0.1)
+                   dynamic_ncols=True, desc=f"train {c.player.reinforcement.method}", smoothing=0.1)
         next_ckpt = (self.shots_done // c.checkpoint_every + 1) * c.checkpoint_every
         start_shots = self.shots_done
         t_last = time.perf_counter()
@@ -469,10 +323,10 @@ class Trainer:
                     t_last = now
                     bar.update(min(self.shots_done, c.shots) - min(before, c.shots))
                     if progress and self.shots_done % (4 * c.num_envs) < c.num_envs:
-                        rec = self._recent[-500:]
+                        rec = self._recent
                         bar.set_postfix(reward=f"{np.mean([x[0] for x in rec]):+.2f}",
                                         white=f"{np.mean([x[1] for x in rec]):.1%}",
-                                        conf=f"{self.exploration.confidence:.2f}", refresh=False)
+                                        conf=f"{self.player.exploration.confidence:.2f}", refresh=False)
                     if self.shots_done >= next_ckpt:
                         self.checkpoint()
                         next_ckpt = (self.shots_done // c.checkpoint_every + 1) * c.checkpoint_every
@@ -482,25 +336,21 @@ class Trainer:
                 self.checkpoint()
         finally:
             bar.close()
-            self._shot_fh.close()
-            self._game_fh.close()
-        summary = self.summary()
-        meta = self.metadata(summary)
-        atomic_write_json(self.out / "metadata.json", meta)
+            self.env.close()
+        meta = self.metadata(self.summary())
+        self.folder.write_metadata(meta)
+        self.folder.close()
         if self.shots_done >= c.shots:
-            try:
-                from .plots import plot_run
+            from .plots import plot_run
 
-                plot_run(self.out)
-            except ImportError:  # pragma: no cover - matplotlib is a dependency
-                pass
-        self.env.close()
+            plot_run(self.folder.path)
         return meta
 
     def summary(self) -> dict:
         from .report import read_csv
 
-        return run_summary(read_csv(self.out / "shots.csv"), read_csv(self.out / "games.csv"), self.config.num_envs)
+        return run_summary(read_csv(self.folder.path / "shots.csv"), read_csv(self.folder.path / "games.csv"),
+                           self.config.num_envs)
 
 
 def train(config: TrainConfig, out, *, resume: bool = False, progress: bool = True, shots: int | None = None) -> dict:

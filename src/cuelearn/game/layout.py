@@ -67,6 +67,10 @@ CUSHION_MARGIN = 1e-3
 _DEFAULT_PARAMS = BallParams()
 
 
+# the named layouts a game can start from (besides a Layout or a layout file)
+LAYOUT_NAMES: tuple[str, ...] = ("rack", "random")
+
+
 class LayoutError(ValueError):
     """A malformed or impossible layout; the message is one sentence."""
 

@@ -27,6 +27,8 @@ import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
+from ..game import BALL_IDS, LAYOUT_NAMES, RED_IDS
+
 # ---------------------------------------------------------------- keys
 
 PREFIX = "cuelearn"
@@ -112,9 +114,7 @@ def split_key(key_expr: str) -> tuple[str, str]:
 
 # ---------------------------------------------------------------- payload fields
 
-#: Ball ids in message order: the white, then the reds as in the layout files.
-BALL_IDS: tuple[str, ...] = ("white",) + tuple(f"r{i}" for i in range(1, 16))
-RED_IDS: tuple[str, ...] = BALL_IDS[1:]
+#: Ball ids in message order: the game's (the white, then the reds as in the layout files).
 N_BALLS = len(BALL_IDS)
 
 BALL_FIELDS = ("id", "x", "y", "potted")
@@ -124,7 +124,7 @@ SHOT_REPLY_FIELDS = SCORE_FIELDS + ("balls",)
 SHOT_FIELDS = ("power", "angle", "theta", "a", "b")
 SHOT_REQUIRED = ("power", "angle")
 RESET_FIELDS = ("layout", "seed")
-LAYOUTS = ("rack", "random")
+LAYOUTS = LAYOUT_NAMES
 ERROR_FIELD = "error"
 
 TOP_VIEW_WIDTH = 256

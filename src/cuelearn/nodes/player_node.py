@@ -12,7 +12,7 @@ backoff, and when the sim node answers again a new game starts on that table (th
 that was interrupted is dropped, not counted). A dead player does not affect a sim node.
 
 With a learning brain (``--learn``) every shot reply is a training signal and the brain
-checkpoints as it goes (see ``brains`` and ``network_brain``).
+checkpoints as it goes (see ``brain``).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from . import contract as C
-from .brains import Brain, Decision
+from .brain import Brain, Decision
 from .contract import ContractError, ResetRequest, ShotRequest
 
 log = logging.getLogger("cuelearn.nodes.player")
@@ -46,10 +46,6 @@ class RequestRejected(Exception):
 
 def request(session, key: str, payload: bytes | None, timeout: float) -> dict[str, Any]:
     """One query, blocking: the decoded JSON reply, or ``NodeUnavailable`` / ``RequestRejected``."""
-    import zenoh
-
-    # No consolidation: the reply is handed over as soon as it arrives, not held back until the
-    # query's final message (AUTO consolidation waits for it).
     import zenoh
 
     # No consolidation: a reply is handed over the moment it arrives, not held back until the
@@ -235,7 +231,7 @@ class PlayerNode:
                         self._start_game(tab)
                 ready = [tab for tab in self.tables if tab.state == READY]
                 if ready:
-                    decisions = self.brain.act([tab.balls for tab in ready])
+                    decisions = self.brain.act([tab.balls for tab in ready], [tab.table_id for tab in ready])
                     for tab, decision in zip(ready, decisions):
                         tab.decision = decision
                         tab.state = SHOOTING

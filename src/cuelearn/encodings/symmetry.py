@@ -11,12 +11,10 @@ itself and its three mirrors (x, y, both). ``Reinforcement(symmetry=True)``
 learns from all four.
 
 Why: the network has to learn the geometry of aiming from few samples; the
-mirrors give it four times as many at no simulation cost. Imitating the
-expert on the game states of a training run, 21,000 targets with their
-mirrors reached a median aiming error of 11 degrees against 19 without
-(docs/players.md).
+mirrors give it four times as many at no simulation cost (measured in
+docs/players.md).
 
-The encodings (``cuelearn.env.encodings``) mirror as follows:
+The encodings (``observations``, ``actions``) mirror as follows:
 
 * ``tuples`` (per red ``x_r, y_r, potted, x_w, y_w``, positions normalised to
   [0, 1]) and ``positions`` (per ball ``x, y, potted``): ``x -> 1 - x``,

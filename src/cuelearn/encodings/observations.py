@@ -1,4 +1,4 @@
-"""Observation and action encodings of the paper (sections 2.1.3 and 2.1.4).
+"""Observations: the paper's input encodings (section 2.1.3).
 
 Observations (chosen by name):
 
@@ -15,22 +15,9 @@ length`` (physics frame: ``x`` across, ``y`` along the table). ``potted`` is
 otherwise; a potted red's ``x`` and ``y`` are set to 0. The white is never
 potted between turns (the rules put it back), so its flag is always 0.
 Images: see ``cuelearn.render.topview`` for orientation and palette.
-
-Actions (chosen by name), boxes of float32 in [0, 1] like sigmoid outputs:
-
-* ``vector`` (default): ``(power, o2, o3)``; the cue angle (radians,
-  counter-clockwise from +x) is ``atan2(2 o3 - 1, 2 o2 - 1)``: the sigmoid
-  outputs are mapped to [-1, 1] before taking the angle, so every direction
-  is reachable (``o2 = o3 = 0.5`` gives angle 0).
-* ``angle``: ``(power, angle / 2 pi)``: the paper's first, non-cyclic output.
-
-Decoding: a NaN or infinite component raises ``ValueError``; components
-outside [0, 1] are clipped and the clip is reported (``info["action_clipped"]``).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from gymnasium import spaces
@@ -40,12 +27,9 @@ from ..game import BALL_IDS, N_REDS
 from ..physics import POCKETED, Table, get_table
 from ..render import TopView
 
-__all__ = ["OBSERVATIONS", "ACTIONS", "ObservationEncoding", "ActionEncoding", "make_observation", "make_action"]
+__all__ = ["OBSERVATIONS", "ObservationEncoding", "observation_size"]
 
-OBSERVATIONS = ("tuples", "positions", "gray", "bgr")
-ACTIONS = ("vector", "angle")
-
-_WHITE = BALL_IDS.index("white")
+OBSERVATIONS: tuple[str, ...] = ("tuples", "positions", "gray", "bgr")
 
 
 @njit(cache=True)
@@ -126,71 +110,8 @@ class ObservationEncoding:
         return self.encode_batch(state.pos[None], state.motion[None])[0]
 
 
-class ActionEncoding:
-    """Decodes actions of one encoding into (power, angle in radians)."""
-
-    def __init__(self, name: str):
-        if name not in ACTIONS:
-            raise ValueError(f"unknown action encoding {name!r}; choose one of {', '.join(ACTIONS)}")
-        self.name = name
-        k = 3 if name == "vector" else 2
-        self.space = spaces.Box(0.0, 1.0, (k,), np.float32)
-
-    def _decode_row(self, row: list[float]) -> tuple[float, float, bool]:
-        # Plain floats and math.atan2, one row at a time, for the single env
-        # and the vector env alike: numpy may vectorise transcendental
-        # functions differently for different batch sizes, and a vector env
-        # must decode bit-identically to the single env.
-        clipped = False
-        for v in row:
-            if not math.isfinite(v):
-                raise ValueError(f"action contains NaN or infinite values: {row}")
-            if v < 0.0 or v > 1.0:
-                clipped = True
-        if clipped:
-            row = [min(max(v, 0.0), 1.0) for v in row]
-        if self.name == "vector":
-            angle = math.atan2(2.0 * row[2] - 1.0, 2.0 * row[1] - 1.0)
-        else:
-            angle = row[1] * (2.0 * math.pi)
-        return row[0], angle, clipped
-
-    def decode_batch(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(B, k) actions -> power (B,), angle (B,) radians, clipped (B,) bool.
-
-        Raises:
-            ValueError: wrong shape, or a NaN or infinite value.
-        """
-        a = np.asarray(actions, dtype=np.float64)
-        k = self.space.shape[0]
-        if a.ndim != 2 or a.shape[1] != k:
-            raise ValueError(f"{self.name} actions must have shape (B, {k}), got {a.shape}")
-        rows = [self._decode_row(r) for r in a.tolist()]
-        power = np.array([r[0] for r in rows], dtype=np.float64)
-        angle = np.array([r[1] for r in rows], dtype=np.float64)
-        clipped = np.array([r[2] for r in rows], dtype=bool)
-        return power, angle, clipped
-
-    def decode(self, action) -> tuple[float, float, bool]:
-        """One action -> (power, angle in radians, clipped)."""
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.space.shape:
-            raise ValueError(f"{self.name} action must have shape {self.space.shape}, got {a.shape}")
-        return self._decode_row(a.tolist())
-
-    def encode(self, power: float, angle: float) -> np.ndarray:
-        """The action (float32) that decodes to ``power`` and ``angle`` (radians);
-        for the vector encoding the direction vector has length 1/2 in [0,1]^2."""
-        if self.name == "vector":
-            v = [power, 0.5 + 0.5 * math.cos(angle), 0.5 + 0.5 * math.sin(angle)]
-        else:
-            v = [power, (angle % (2 * math.pi)) / (2 * math.pi)]
-        return np.asarray(v, dtype=np.float32)
 
 
-def make_observation(name: str, table: Table | str = "pool-7ft") -> ObservationEncoding:
-    return ObservationEncoding(name, table)
-
-
-def make_action(name: str) -> ActionEncoding:
-    return ActionEncoding(name)
+def observation_size(name: str, table: Table | str = "pool-7ft") -> int:
+    """Values in one observation of encoding ``name`` (a network's input size)."""
+    return int(np.prod(ObservationEncoding(name, table).space.shape))

@@ -1,0 +1,172 @@
+"""The typed configurations of the players (no torch import here).
+
+A learning network player is built from one ``NetworkPlayerConfig``:
+
+* ``observation``, ``action``, ``table``, ``max_speed``: what it reads and
+  writes and the game it plays (power 1 = ``max_speed`` m/s);
+* ``network``: the paper's MLP (hidden sizes, learning rate, momentum, ...);
+* ``exploration``: rank and the confidence rule (``exploration.Exploration``);
+* ``reinforcement``: the scheme (positive, negative, negative-neutral) and
+  its optional replay and mirror images;
+* ``expert``: the paper's expert that negative reinforcement asks.
+
+Each field states its help, default and allowed values once (``configs.option``);
+the command-line flags of ``cuelearn train`` are generated from them. The
+allowed values of every list (methods, activations, ...) are defined here
+once and imported where they are used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..configs import option, validate
+from ..encodings import ACTIONS, OBSERVATIONS
+from ..game import DEFAULT_MAX_SPEED
+from ..physics import TABLE_NAMES
+
+__all__ = ["METHODS", "REPLAY_TARGETS", "ACTIVATIONS", "INITS", "EXPERT_CHOICES", "PAPER_HIDDEN",
+           "NetworkSection", "ExplorationSection", "ReinforcementSection", "ExpertSection", "NetworkPlayerConfig",
+           "NetworkConfig"]
+
+METHODS: tuple[str, ...] = ("positive", "negative", "negative-neutral")
+REPLAY_TARGETS: tuple[str, ...] = ("positive", "all", "expert")  # which targets the replay buffer keeps
+# Hidden-layer activations: the paper's logistic sigmoid, or tanh (LeCun et al.
+# 1998, "Efficient BackProp": zero-centred units keep the gradient alive
+# through several layers). The output layer is a sigmoid either way.
+ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh")
+INITS: tuple[str, ...] = ("glorot", "torch")
+EXPERT_CHOICES: tuple[str, ...] = ("first", "nearest")
+PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
+MAX_LAYER = 4096  # units per hidden layer, at most: larger networks do not fit this project's machines
+
+
+@dataclass
+class NetworkSection:
+    """The network a player learns with (``network.MLP``)."""
+
+    hidden: tuple[int, ...] = option(PAPER_HIDDEN, "hidden layer sizes, comma-separated", lo=1, hi=MAX_LAYER,
+                                     max_items=8)
+    learning_rate: float = option(0.2, "eta, the step size of back-propagation (paper: 0.2-0.8)", lo=0.0,
+                                  lo_open=True, hi=10.0)
+    momentum: float = option(0.6, "alpha, the momentum of back-propagation (paper: 0.6-1)", lo=0.0, hi=1.0)
+    init: str = option("glorot", "weight initialisation", choices=INITS)
+    center_inputs: bool = option(True, "feed 2x - 1 instead of the inputs x in [0, 1]")
+    activation: str = option("sigmoid", "hidden-layer activation (the output layer is a sigmoid)",
+                             choices=ACTIVATIONS)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass
+class ExplorationSection:
+    """The spread of the shots played about the network's output (``exploration``)."""
+
+    rank: float = option(0.0, "skill spread in tournament-noise units", lo=0.0, hi=1000.0)
+    confidence_step: float = option(0.01, "confidence change per shot", lo=0.0, hi=1.0)
+    target_success: float = option(0.2, "success rate at which confidence stops growing", lo=0.0, lo_open=True,
+                                   hi=0.999)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass
+class ReinforcementSection:
+    """Which shots become targets, and how they are learned (``reinforcement``)."""
+
+    method: str = option("positive", "reinforcement scheme", choices=METHODS)
+    replay_size: int = option(0, "replay buffer size in targets (0: no replay)", lo=0, hi=1_000_000)
+    replay_steps: int = option(1, "replay steps after each stored target", lo=0, hi=100)
+    replay_targets: str = option("positive", "what the replay buffer keeps: positive shots, every target, or "
+                                             "the expert's", choices=REPLAY_TARGETS)
+    replay_batch: int = option(1, "samples per replay step", lo=1, hi=4096)
+    symmetry: bool = option(False, "learn every target with its three mirror images through the table's "
+                                   "centre lines")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass
+class ExpertSection:
+    """The paper's expert, asked for a target by negative reinforcement (``expert.Expert``)."""
+
+    choice: str = option("first", "the order the expert tries reds in: by number, or nearest first",
+                         choices=EXPERT_CHOICES, key="expert_choice")
+    any_red: bool = option(False, "the expert aims at its first red even when another ball is in the way",
+                           key="expert_any_red")
+    arrive_speed: float = option(1.0, "the expert's speed (m/s) of the white at its red", lo=0.0, lo_open=True,
+                                 hi=10.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def _section(cls):
+    return option(default_factory=cls)
+
+
+@dataclass
+class NetworkPlayerConfig:
+    """A network player: its encodings, game, network, exploration, learning and expert."""
+
+    observation: str = option("tuples", "input encoding", choices=OBSERVATIONS)
+    action: str = option("vector", "output encoding", choices=ACTIONS)
+    table: str = option("pool-7ft", "table preset", choices=TABLE_NAMES)
+    max_speed: float = option(DEFAULT_MAX_SPEED, "cue speed (m/s) at power 1", lo=0.0, lo_open=True, hi=20.0)
+    network: NetworkSection = _section(NetworkSection)
+    exploration: ExplorationSection = _section(ExplorationSection)
+    reinforcement: ReinforcementSection = _section(ReinforcementSection)
+    expert: ExpertSection = _section(ExpertSection)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Sizes and learning parameters of one built network (``network.Learner``),
+    as weights files record them: ``input_size`` from the observation encoding,
+    ``output_size`` from the action encoding (3 for ``vector``), ``seed`` for
+    the initial weights, the rest as in ``NetworkSection``."""
+
+    input_size: int = 75
+    hidden: tuple[int, ...] = PAPER_HIDDEN
+    output_size: int = 3
+    learning_rate: float = 0.2
+    momentum: float = 0.6
+    seed: int = 0
+    init: str = "glorot"
+    center_inputs: bool = True
+    activation: str = "sigmoid"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if not 1 <= int(self.input_size) <= 1 << 20 or not 1 <= int(self.output_size) <= 64:
+            raise ValueError(f"layer sizes must be positive integers, got input {self.input_size}, "
+                             f"output {self.output_size}")
+        NetworkSection(hidden=self.hidden, learning_rate=self.learning_rate, momentum=self.momentum,
+                       init=self.init, center_inputs=self.center_inputs, activation=self.activation)
+
+    @classmethod
+    def build(cls, section: NetworkSection, input_size: int, output_size: int, seed: int) -> "NetworkConfig":
+        return cls(input_size=input_size, hidden=section.hidden, output_size=output_size,
+                   learning_rate=section.learning_rate, momentum=section.momentum, seed=int(seed),
+                   init=section.init, center_inputs=section.center_inputs, activation=section.activation)
+
+    @property
+    def sizes(self) -> tuple[int, ...]:
+        return (int(self.input_size), *self.hidden, int(self.output_size))
+
+    def to_dict(self) -> dict:
+        from ..configs import to_dict
+
+        return to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d, where: str = "network config") -> "NetworkConfig":
+        from ..configs import from_dict
+
+        return from_dict(cls, d, where=where, complete=True)

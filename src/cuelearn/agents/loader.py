@@ -1,0 +1,178 @@
+"""One loader for every player: ``load_player(spec)``.
+
+Spec grammar (the same on every command line: ``evaluate``, ``player-node``,
+``match``, ``ladder``, ``play``)::
+
+    NAME_OR_PATH[:key=value[,key=value...]]
+
+* ``NAME`` is a player of ``PLAYERS`` (``random``, ``expert``, ...), ``PATH`` a
+  run folder or a weights file from ``cuelearn train``;
+* the keys are the fields of that player's spec config (``spec_keys(name)``),
+  the values typed as text (``rank=2``, ``greedy=true``).
+
+Examples: ``random``, ``expert:rank=1``, ``runs/neg``, ``runs/neg:rank=2,greedy=true``.
+A path that itself contains ``:key=value`` is read as a path when it exists.
+An unknown name, a missing folder, a bad key or value raises ``SpecError``
+(one sentence; the commands exit 2 with it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from ..configs import ConfigError, from_dict, leaf_overrides, leaves, option, parse_text, validate
+from .config import ExpertSection
+from .players import ExpertPlayer, Player, RandomPlayer
+
+__all__ = ["SpecError", "PLAYERS", "parse_spec", "load_player", "spec_keys", "NetworkSpec", "ExpertSpec"]
+
+
+class SpecError(ValueError):
+    """A player spec that names no player, or a bad key or value: one sentence."""
+
+
+@dataclass
+class RandomSpec:
+    """The random player has no settings."""
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass
+class ExpertSpec:
+    """The paper's expert at a rank."""
+
+    rank: float = option(0.0, "skill spread in tournament-noise units", lo=0.0, hi=1000.0)
+    expert: ExpertSection = option(default_factory=ExpertSection)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass
+class NetworkSpec:
+    """A trained network (a run folder or weights file)."""
+
+    rank: float | None = option(None, "skill spread in tournament-noise units (default: the run's own)", lo=0.0,
+                                hi=1000.0)
+    greedy: bool = option(False, "play the network's output with its rank's spread only, no confidence noise")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def _random(cfg: RandomSpec, **_) -> Player:
+    return RandomPlayer()
+
+
+def _expert(cfg: ExpertSpec, *, max_speed: float = 6.0, **_) -> Player:
+    from .expert import Expert
+
+    return ExpertPlayer(Expert.from_config(cfg.expert, max_speed), rank=cfg.rank)
+
+
+# name -> (spec config, builder(config, **context) -> Player). A new player is one line here.
+PLAYERS: dict[str, tuple[type, Callable[..., Player]]] = {
+    "random": (RandomSpec, _random),
+    "expert": (ExpertSpec, _expert),
+}
+
+
+def spec_keys(cls) -> dict[str, Any]:
+    """The keys a spec config takes: {key: (type, field)}."""
+    return {key: (tp, f) for key, _, tp, f in leaves(cls)}
+
+
+def parse_spec(spec: str) -> tuple[str, dict[str, str]]:
+    """(name or path, {key: value text}) of a spec string."""
+    if not isinstance(spec, str) or not spec.strip():
+        raise SpecError("a player spec must not be empty")
+    head, sep, tail = spec.rpartition(":")
+    if not sep or "=" not in tail or Path(spec).exists():
+        return spec, {}
+    if not head:
+        raise SpecError(f"player spec {spec!r} names no player before the ':'")
+    values: dict[str, str] = {}
+    for item in tail.split(","):
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise SpecError(f"player spec {spec!r}: {item!r} is not key=value")
+        if key in values:
+            raise SpecError(f"player spec {spec!r} sets {key} twice")
+        values[key] = value.strip()
+    return head, values
+
+
+def _spec_config(cls, values: dict[str, str], defaults: dict[str, Any], what: str):
+    keys = spec_keys(cls)
+    unknown = [k for k in values if k not in keys]
+    if unknown:
+        known = ", ".join(keys) if keys else "none"
+        raise SpecError(f"{what} takes no key {unknown[0]!r} (keys: {known})")
+    given: dict[str, Any] = {k: v for k, v in defaults.items() if k in keys and v is not None}
+    for key, text in values.items():
+        try:
+            given[key] = parse_text(keys[key][0], text)
+        except ConfigError as exc:
+            raise SpecError(f"{what}: {key}: {exc}") from None
+    try:
+        return from_dict(cls, leaf_overrides(cls, given), where=what)
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None
+
+
+def load_player(spec: str, *, learn: bool = False, seed: int | None = None, defaults: dict[str, Any] | None = None,
+                table: str | None = None, **context) -> Player:
+    """The player ``spec`` names (module docstring).
+
+    learn: a network that goes on learning (``player-node --learn``; only
+    networks learn). seed: the seed of a learning player's replay draws.
+    defaults: values for spec keys the spec does not set (a command's
+    ``--rank``), applied where the player has that key. table: the table
+    preset the player plays on (a network's must be its own). context: what
+    a builtin player needs from the caller (``max_speed``).
+    """
+    from ..physics import TABLE_NAMES
+
+    if table is not None and table not in TABLE_NAMES:
+        raise SpecError(f"unknown table {table!r}; known: {', '.join(TABLE_NAMES)}")
+    name, values = parse_spec(spec)
+    defaults = dict(defaults or {})
+    if name in PLAYERS:
+        if learn:
+            raise SpecError(f"the {name} player does not learn; learning needs a run folder or a weights file")
+        cls, build = PLAYERS[name]
+        player = build(_spec_config(cls, values, defaults, f"player spec {spec!r}"), **context)
+        player.name = spec
+        if table is not None:
+            player.table = table
+        return player
+    path = Path(name)
+    if not path.exists():
+        raise SpecError(f"unknown player {name!r}: not one of {', '.join(PLAYERS)} and no such run folder or "
+                        "weights file")
+    if path.is_dir() and not (path / "model.safetensors").is_file():
+        raise SpecError(f"{name} is a folder but not a run folder (it has no model.safetensors)")
+    opts = _spec_config(NetworkSpec, values, defaults, f"player spec {spec!r}")
+    from .network_player import NetworkPlayer
+
+    try:
+        player = NetworkPlayer.from_weights(path, learning=learn, rank=opts.rank, greedy=opts.greedy, seed=seed,
+                                            name=spec)
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
+    if table is not None and table != player.table:
+        raise SpecError(f"{name} was trained on {player.table}; it cannot play on {table}")
+    return player
+
+
+def describe_spec_keys() -> dict[str, dict[str, str]]:
+    """{player: {key: help}} for the docs and ``--help``."""
+    out = {}
+    for name, (cls, _) in {**PLAYERS, "RUN_OR_WEIGHTS": (NetworkSpec, None)}.items():
+        out[name] = {key: f.metadata.get("help", "") for key, _, _, f in leaves(cls)}
+    return out

@@ -1,0 +1,184 @@
+"""The paper's network as one player: it plays, and when it learns, it learns.
+
+``NetworkPlayer`` holds the network (``network.Learner``), its exploration
+(``exploration.Exploration``: rank and confidence) and, when learning, its
+reinforcement (``reinforcement.Reinforcement``: scheme, replay, mirrors and
+the expert), all built from one ``config.NetworkPlayerConfig``.
+
+* ``act``: one forward pass over the batch; the shot played is drawn about
+  the network's output (its mean shot, left in ``last``) with the spread of
+  the rank and the confidence.
+* Learning (``learning=True``, training and ``player-node --learn``): one
+  confidence, the learner's; ``observe`` learns the B shots **one at a time,
+  in table order** (one back-propagation step per target, then the
+  confidence update), exactly as if they had been played one after another
+  on one table.
+* Playing (evaluation, matches, nodes): each table keeps its own confidence,
+  starting from the one training reached and following the same rule, reset
+  when the table's game ends; ``greedy`` plays the output with the rank's
+  spread only.
+
+Weights files carry the player's config (``player``), the confidence reached
+and the shots trained, so a weights file alone rebuilds the player.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..configs import from_dict, to_dict
+from ..encodings import action_size, decode_actions, encode_shots, observation_size
+from .config import NetworkConfig, NetworkPlayerConfig
+from .exploration import Exploration
+from .players import Player, Transition
+from .reinforcement import Reinforcement, Update
+
+__all__ = ["NetworkPlayer"]
+
+
+class NetworkPlayer(Player):
+    """See the module docstring. ``learner`` is a ``network.Learner`` whose sizes fit ``config``."""
+
+    def __init__(self, config: NetworkPlayerConfig, learner, *, learning: bool = False, confidence: float = 0.0,
+                 rank: float | None = None, greedy: bool = False, seed: int | None = None,
+                 name: str = "network", shots: int = 0):
+        n_in = observation_size(config.observation, config.table)
+        if learner.config.input_size != n_in or learner.config.output_size != action_size(config.action):
+            raise ValueError(f"the network has {learner.config.input_size} inputs and {learner.config.output_size} "
+                             f"outputs, but the {config.observation!r} observation has {n_in} values and the "
+                             f"{config.action!r} action {action_size(config.action)}")
+        if not 0.0 <= float(confidence) <= 1.0:
+            raise ValueError(f"confidence must lie in [0, 1], got {confidence!r}")
+        self.config = config
+        self.learner = learner
+        self.name = name
+        self.observation, self.action = config.observation, config.action
+        self.table, self.max_speed = config.table, config.max_speed
+        self.rank = config.exploration.rank if rank is None else float(rank)
+        self.learning = bool(learning)
+        self.greedy = bool(greedy)
+        e = config.exploration
+        self.exploration = Exploration(rank=self.rank, explore=0.0 if greedy else 1.0, confidence=float(confidence),
+                                       step=e.confidence_step, target_success=e.target_success,
+                                       max_speed=config.max_speed)
+        self.reinforcement = None
+        if self.learning:
+            replay_rng = np.random.default_rng(None if seed is None else [int(seed), 0xEE])
+            self.reinforcement = Reinforcement.from_config(learner, config, rng=replay_rng)
+        self.needs_balls = self.learning and config.reinforcement.method != "positive"
+        self.shots = int(shots)  # shots learned from, over the player's whole life
+        self._start_confidence = float(confidence)
+        self._table_confidence = np.zeros(0)
+
+    # ------------------------------------------------------------ building
+    @classmethod
+    def create(cls, config: NetworkPlayerConfig, seed: int, **kwargs) -> "NetworkPlayer":
+        """A new network (weights drawn from ``seed``) that learns."""
+        from .network import Learner
+
+        net = NetworkConfig.build(config.network, observation_size(config.observation, config.table),
+                                  action_size(config.action), seed)
+        return cls(config, Learner(net), learning=True, seed=seed, **kwargs)
+
+    @classmethod
+    def from_weights(cls, path, **kwargs) -> "NetworkPlayer":
+        """The player a weights file (or run folder) holds; ValueError (one sentence) if it is not one."""
+        from .checkpoint import load_weights, weights_path
+
+        learner, info = load_weights(path)
+        where = f"weights file {weights_path(path)}"
+        if "player" not in info:
+            raise ValueError(f"{where} carries no player config (written by an older cuelearn); train it again")
+        config = from_dict(NetworkPlayerConfig, info["player"], where=where, complete=True)
+        conf = info.get("confidence", 1.0)
+        if isinstance(conf, bool) or not isinstance(conf, (int, float)) or not 0.0 <= conf <= 1.0:
+            raise ValueError(f"{where}: confidence must be a number in [0, 1], got {conf!r}")
+        shots = info.get("shots", 0)
+        if isinstance(shots, bool) or not isinstance(shots, int) or shots < 0:
+            raise ValueError(f"{where}: shots must be an integer >= 0, got {shots!r}")
+        try:
+            return cls(config, learner, confidence=float(conf), shots=shots, **kwargs)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+
+    def weights_info(self) -> dict:
+        """What a weights file records besides the network (see ``from_weights``)."""
+        return {"player": to_dict(self.config), "confidence": self.exploration.confidence, "shots": self.shots}
+
+    def save_weights(self, path) -> None:
+        from .checkpoint import save_weights
+
+        save_weights(Path(path), self.learner, self.weights_info())
+
+    # ------------------------------------------------------------ playing
+    def _confidences(self, tables, n: int) -> np.ndarray:
+        t = np.arange(n) if tables is None else np.asarray(tables, dtype=np.int64)
+        if t.size and t.max() >= self._table_confidence.size:
+            grown = np.full(int(t.max()) + 1, self._start_confidence)
+            grown[:self._table_confidence.size] = self._table_confidence
+            self._table_confidence = grown
+        return t
+
+    def act(self, obs, balls, rng, tables=None):
+        means = self.learner.predict(obs)
+        mp, ma = decode_actions(means, self.action)
+        confidence = None  # the player's one confidence (learning; greedy play ignores it)
+        if not self.learning and not self.greedy:
+            rows = self._confidences(tables, mp.shape[0])
+            confidence = self._table_confidence[rows]
+        p, a = self.exploration.sample(mp, ma, rng, confidence)
+        self.last = {"mean_power": mp, "mean_angle": ma, "power": p, "angle": a}
+        return encode_shots(p, a, self.action)
+
+    def observe(self, t: Transition) -> list[Update] | None:
+        rewards = np.asarray(t.rewards, dtype=np.float64)
+        if self.learning:
+            out = []
+            for i in range(rewards.shape[0]):
+                r = float(rewards[i])
+                upd = self.reinforcement.learn(t.obs[i], t.actions[i], r, None if t.balls is None else t.balls[i])
+                upd.confidence = self.exploration.update(r > 0)
+                out.append(upd)
+            self.shots += rewards.shape[0]
+            return out
+        if not self.greedy:
+            rows = self._confidences(t.tables, rewards.shape[0])
+            c = self.exploration.next_confidence(self._table_confidence[rows], rewards > 0)
+            if t.done is not None:
+                c = np.where(np.asarray(t.done, dtype=bool), self._start_confidence, c)
+            self._table_confidence[rows] = c
+        return None
+
+    # ------------------------------------------------------------ state
+    def state_dict(self) -> tuple[dict[str, np.ndarray], dict]:
+        """(named tensors, JSON state): everything ``load_state_dict`` needs to go on learning exactly."""
+        tensors = {k: v.numpy() for k, v in self.learner.tensors().items()}
+        state = {"updates": self.learner.updates, "confidence": self.exploration.confidence, "shots": self.shots}
+        if self.reinforcement is not None:
+            r = self.reinforcement
+            tensors.update(r.replay_arrays())
+            state.update(replay_rng=r.rng.bit_generator.state, replay_count=r.replay_count,
+                         expert_calls=r.expert_calls)
+        return tensors, state
+
+    def load_state_dict(self, tensors: dict[str, np.ndarray], state: dict, *, source: str = "checkpoint") -> None:
+        import torch
+
+        self.learner.load_tensors({k: torch.from_numpy(np.array(v)) for k, v in tensors.items()
+                                   if k.startswith(("model.", "momentum."))}, source=source)
+        self.learner.updates = int(state["updates"])
+        self.exploration.confidence = float(state["confidence"])
+        self.shots = int(state["shots"])
+        if self.reinforcement is not None:
+            r = self.reinforcement
+            r.rng.bit_generator.state = state["replay_rng"]
+            r.expert_calls = int(state["expert_calls"])
+            r.load_replay(tensors, int(state["replay_count"]))
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d.update(confidence=round(self.exploration.confidence, 4), greedy=self.greedy,
+                 method=self.config.reinforcement.method, shots=self.shots)
+        return d

@@ -1,0 +1,201 @@
+"""A run folder: where a learning player's run lives (``cuelearn train``,
+``player-node --learn``). The one place that names its files and log columns.
+
+* ``config.json``: the run's configuration (written once, at the start);
+* ``model.safetensors``: the player's weights (``NetworkPlayer.from_weights``);
+* ``checkpoint.safetensors``: the player's state and whatever the run adds
+  (the tables of a training run), tensors plus a JSON header;
+* ``metadata.json``: progress and the run's summary;
+* ``shots.csv`` (``SHOT_FIELDS``, one row per shot), ``games.csv``
+  (``GAME_FIELDS``, one row per finished game).
+
+Every file is written atomically. A checkpoint records how far each log had
+been written (``offsets``); opening the logs again checks that each is at
+least that long and cuts it back to it, so logs and checkpoint always agree.
+While a run is open its folder is locked (``run.lock``, an advisory lock), so
+a second process cannot write into it at the same time. Temporary files left
+by a kill during a write are removed when the folder is opened.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from .checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
+
+__all__ = ["RunError", "RunFolder", "SHOT_FIELDS", "GAME_FIELDS"]
+
+SHOT_FIELDS = ("shot", "table", "game", "game_shot", "power", "angle", "mean_power", "mean_angle", "reward",
+               "first_hit", "hit_red", "reds_potted", "white_potted", "target", "loss", "confidence")
+GAME_FIELDS = ("game", "table", "first_shot", "end_shot", "shots", "total", "reds_potted", "white_potted",
+               "no_hit", "cleared")
+LOGS = {"shots.csv": SHOT_FIELDS, "games.csv": GAME_FIELDS}
+MAX_CONFIG_BYTES = 1 << 20
+
+
+class RunError(ValueError):
+    """A run folder that cannot be used as asked: one sentence."""
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+class RunFolder:
+    """The files of one run (module docstring)."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self.config_file = self.path / "config.json"
+        self.weights_file = self.path / "model.safetensors"
+        self.checkpoint_file = self.path / "checkpoint.safetensors"
+        self.metadata_file = self.path / "metadata.json"
+        self._logs: dict[str, Any] = {}
+        self._writers: dict[str, Any] = {}
+        self._lock = None
+
+    # ------------------------------------------------------------ opening
+    def holds_run(self) -> bool:
+        return self.checkpoint_file.exists() or self.weights_file.exists()
+
+    def create(self, config: dict) -> None:
+        """Start a new run here: the folder must not hold one; writes ``config.json``."""
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise RunError(f"{p} is a file, not a folder; give --out a folder for the run")
+        if self.holds_run():
+            raise RunError(f"{p} already holds a run; continue it with --resume or choose another folder")
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RunError(f"cannot create the run folder {p} ({_why(exc)})") from None
+        self.lock()
+        try:
+            atomic_write_json(self.config_file, config)
+        except OSError as exc:
+            raise RunError(f"cannot write into the run folder {p} ({_why(exc)})") from None
+
+    def open_existing(self) -> dict:
+        """An existing run, to continue: locks it and returns its ``config.json``."""
+        p = self.path
+        if not p.exists():
+            raise RunError(f"there is no run folder {p}")
+        if not p.is_dir():
+            raise RunError(f"{p} is a file, not a run folder")
+        if not self.checkpoint_file.exists():
+            raise RunError(f"{p} holds no checkpoint to continue (start it without --resume)")
+        self.lock()
+        return self.read_config()
+
+    def read_config(self) -> Any:
+        """The parsed ``config.json`` (any JSON value: the caller checks it against its config type)."""
+        try:
+            with open(self.config_file, "rb") as fh:
+                data = fh.read(MAX_CONFIG_BYTES + 1)
+        except FileNotFoundError:
+            raise RunError(f"{self.path} is not a run folder (it has no config.json)") from None
+        except OSError as exc:
+            raise RunError(f"cannot read {self.config_file} ({_why(exc)})") from None
+        if len(data) > MAX_CONFIG_BYTES:
+            raise RunError(f"{self.config_file} is larger than {MAX_CONFIG_BYTES} bytes; it is not a run config")
+        try:
+            return json.loads(data.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            raise RunError(f"{self.config_file} is not valid JSON") from None
+
+    def lock(self) -> None:
+        """Take the folder's advisory lock (held until ``close``); remove stale temporary files."""
+        import fcntl
+
+        if self._lock is not None:
+            return
+        try:
+            fh = open(self.path / "run.lock", "a+")
+        except OSError as exc:
+            raise RunError(f"cannot write into the run folder {self.path} ({_why(exc)})") from None
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise RunError(f"{self.path} is in use by another process (a run is writing to it)") from None
+        self._lock = fh
+        for stale in self.path.glob(".*.tmp"):
+            try:
+                stale.unlink()
+            except OSError:
+                pass
+
+    # ------------------------------------------------------------ logs
+    def open_logs(self, offsets: dict[str, int] | None = None) -> None:
+        """Open ``shots.csv`` and ``games.csv`` for appending: new (with their
+        header) when ``offsets`` is None, else cut back to the checkpoint's
+        offsets after checking that each log reaches them."""
+        for name, header in LOGS.items():
+            path = self.path / name
+            off = 0 if offsets is None else int(offsets.get(name, 0))
+            if off > 0:
+                size = path.stat().st_size if path.exists() else 0
+                if size < off:
+                    raise RunError(f"{path} is shorter ({size} bytes) than the checkpoint recorded ({off} bytes): "
+                                   "the log was cut or replaced; the run cannot continue exactly")
+                with open(path, "rb") as fh:
+                    fh.seek(off - 1)
+                    if fh.read(1) != b"\n":
+                        raise RunError(f"{path} does not end a row where the checkpoint recorded it; "
+                                       "the log was edited; the run cannot continue exactly")
+                fh = open(path, "r+b")
+                fh.truncate(off)
+                fh.close()
+                self._logs[name] = open(path, "a", newline="")
+                self._writers[name] = csv.writer(self._logs[name])
+            else:
+                self._logs[name] = open(path, "w", newline="")
+                self._writers[name] = csv.writer(self._logs[name])
+                self._writers[name].writerow(header)
+
+    def log_shot(self, row) -> None:
+        self._writers["shots.csv"].writerow(row)
+
+    def log_game(self, row) -> None:
+        self._writers["games.csv"].writerow(row)
+
+    def flush_logs(self) -> dict[str, int]:
+        """Flush and fsync the logs; their offsets."""
+        out = {}
+        for name, fh in self._logs.items():
+            fh.flush()
+            os.fsync(fh.fileno())
+            out[name] = fh.tell()
+        return out
+
+    # ------------------------------------------------------------ checkpoints
+    def save(self, player, tensors: dict, state: dict, metadata: dict) -> dict:
+        """A checkpoint: logs flushed (their offsets into ``state``), then the
+        checkpoint, the player's weights and ``metadata``, each atomically."""
+        state = dict(state, offsets=self.flush_logs())
+        save_checkpoint(self.checkpoint_file, tensors, state)
+        player.save_weights(self.weights_file)
+        atomic_write_json(self.metadata_file, metadata)
+        return state
+
+    def load(self) -> tuple[dict, dict]:
+        try:
+            return load_checkpoint(self.checkpoint_file)
+        except ValueError as exc:
+            raise RunError(str(exc)) from None
+
+    def write_metadata(self, metadata: dict) -> None:
+        atomic_write_json(self.metadata_file, metadata)
+
+    def close(self) -> None:
+        for fh in self._logs.values():
+            fh.close()
+        self._logs.clear()
+        self._writers.clear()
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
