@@ -16,8 +16,8 @@ import argparse
 import numpy as np
 
 from cuelearn.agents.checkpoint import load_weights
-from cuelearn.agents.expert import Expert, balls_from_state
-from cuelearn.env.encodings import make_observation
+from cuelearn.agents.expert import Expert
+from cuelearn.encodings import ObservationEncoding, balls_from_state
 from cuelearn.game.layout import random_layout
 from cuelearn.physics import get_table
 
@@ -32,7 +32,7 @@ def main() -> None:
     ap.add_argument("--reds", type=int, default=0, help="reds per layout (default: 1-15 at random)")
     args = ap.parse_args()
     table = get_table()
-    enc = make_observation("tuples")
+    enc = ObservationEncoding("tuples")
     expert = Expert()
     X, Y = [], []
     for k in range(300):

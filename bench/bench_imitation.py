@@ -10,11 +10,11 @@ both) and two optimisers. Figures are quoted in docs/players.md.
 """
 import numpy as np, torch, math, time, sys
 from cuelearn.game.layout import random_layout
-from cuelearn.env.encodings import make_observation
-from cuelearn.agents.expert import Expert, balls_from_state
+from cuelearn.agents.expert import Expert
+from cuelearn.encodings import ObservationEncoding, balls_from_state
 from cuelearn.physics import get_table
 torch.set_num_threads(1)
-T = get_table(); enc = make_observation("tuples"); ex = Expert()
+T = get_table(); enc = ObservationEncoding("tuples"); ex = Expert()
 def data(n, seed):
     X=[];Y=[]
     for k in range(n):

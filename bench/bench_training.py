@@ -33,14 +33,12 @@ def bench_train(shots: int, envs: int, root: str, preset: str = "paper") -> dict
     out = os.path.join(root, f"train-{envs}")
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    if preset == "paper":
-        cfg = TrainConfig(method="negative", shots=shots, num_envs=envs, seed=0)
-    else:
-        cfg = TrainConfig.preset(preset, shots=shots, num_envs=envs, seed=0)
+    extra = {"method": "negative"} if preset == "paper" else {}
+    cfg = TrainConfig.preset(preset, shots=shots, num_envs=envs, seed=0, **extra)
     trainer = Trainer(cfg, out)
     # time the parts of the loop: wrap the env step and the learner's calls
     parts = {"env_step": 0.0, "forward": 0.0, "learn": 0.0}
-    env, learner = trainer.env, trainer.learner
+    env, learner = trainer.env, trainer.player.learner
     step0, predict0, lstep0 = env.step, learner.predict, learner.step
 
     def timed(fn, key):
@@ -64,13 +62,12 @@ def bench_train(shots: int, envs: int, root: str, preset: str = "paper") -> dict
 
 
 def bench_eval(run: str, games: int) -> list[dict]:
-    from cuelearn.experiments.evaluate import evaluate_player, make_player
+    from cuelearn.agents import load_player
+    from cuelearn.experiments.evaluate import evaluate_player
 
     rows = []
     for spec in (run, "random", "expert"):
-        player, st = make_player(spec)
-        r = evaluate_player(player, games=games, seed=0, layouts="random", observation=st["observation"],
-                            action=st["action"], settings=st)
+        r = evaluate_player(load_player(spec), games=games, seed=0, layouts="random")
         rows.append({"player": "trained" if spec == run else spec, "shots": r.shots,
                      "seconds": round(r.seconds, 2), "shots_per_s": round(r.shots / r.seconds, 0)})
     return rows

@@ -13,15 +13,15 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from cuelearn.agents import (Balls, Expert, ExpertPlayer, Exploration, NetworkPlayer, RandomPlayer,  # noqa: E402
-                             balls_from_info,
-                             Reinforcement, balls_from_observation, balls_from_state, decode_actions, encode_shots,
-                             target_source)
+from cuelearn.agents import (Expert, ExpertPlayer, Exploration, NetworkPlayerConfig, RandomPlayer,  # noqa: E402
+                             Reinforcement, target_source)
+from cuelearn.agents.network_player import NetworkPlayer  # noqa: E402
+from cuelearn.encodings import (Balls, ObservationEncoding, balls_from_info, balls_from_observation,  # noqa: E402
+                                balls_from_state, decode_actions, encode_shots)
 from cuelearn.agents.checkpoint import (atomic_write_bytes, load_checkpoint, load_weights, save_checkpoint,  # noqa: E402
                                         save_weights)
 from cuelearn.agents.expert import swept_disc_clear  # noqa: E402
 from cuelearn.agents.network import Learner, NetworkConfig  # noqa: E402
-from cuelearn.env import ObservationEncoding  # noqa: E402
 from cuelearn.game import Layout, PoolGame, random_layout  # noqa: E402
 from cuelearn.physics import get_table  # noqa: E402
 
@@ -91,8 +91,10 @@ def test_same_seed_same_network_and_bad_config():
         assert torch.equal(v, b.tensors()[k])
     with pytest.raises(ValueError, match="momentum"):
         NetworkConfig(momentum=1.5)
-    with pytest.raises(ValueError, match="learning rate"):
+    with pytest.raises(ValueError, match="learning_rate must have a value > 0"):
         NetworkConfig(learning_rate=0)
+    with pytest.raises(ValueError, match="hidden must have entries >= 1 and <= 4096"):
+        NetworkConfig(hidden=(150, 200_000))
 
 
 # --------------------------------------------------------------- exploration
@@ -315,7 +317,7 @@ def test_replay_of_the_experts_targets_only():
 
 
 def test_symmetry_learns_each_target_with_its_three_mirrors():
-    from cuelearn.agents.symmetry import MIRRORS, mirror_actions, mirror_observations
+    from cuelearn.encodings.symmetry import MIRRORS, mirror_actions, mirror_observations
 
     learner = _FakeLearner()
     rl = Reinforcement(learner, "positive", symmetry=True, observation_encoding="tuples", action_encoding="vector")
@@ -334,7 +336,7 @@ def test_symmetry_learns_each_target_with_its_three_mirrors():
 
 @pytest.mark.parametrize("observation", ["tuples", "positions", "gray"])
 def test_mirrored_state_gives_the_mirrored_observation_and_expert_shot(observation):
-    from cuelearn.agents.symmetry import mirror_actions, mirror_observations
+    from cuelearn.encodings.symmetry import mirror_actions, mirror_observations
     from cuelearn.physics import POCKETED
 
     enc, expert = ObservationEncoding(observation, T7), Expert()
@@ -359,7 +361,7 @@ def test_mirrored_state_gives_the_mirrored_observation_and_expert_shot(observati
 
 
 def test_mirrored_shot_scores_the_same():
-    from cuelearn.agents.symmetry import mirror_actions
+    from cuelearn.encodings.symmetry import mirror_actions
 
     lay = Layout("pool-7ft", {"white": (0.45, 0.6), "r1": (0.3, 1.2), "r2": (0.7, 1.5), "r3": (0.2, 1.8)})
     shot = Expert().action(balls_from_state(lay.to_state(), T7), "angle")
@@ -389,10 +391,15 @@ def test_players_produce_actions_in_the_env_encoding():
     a5 = ExpertPlayer(rank=50).act(obs[:2], [b, b], rng)
     assert np.allclose(a0[0], a0[1]) and not np.allclose(a5[0], a5[1])
     with pytest.raises(ValueError, match="outputs"):
-        NetworkPlayer(Learner(NetworkConfig(output_size=2)), action_encoding="vector")
-    net = NetworkPlayer(Learner(NetworkConfig()), Exploration(explore=0.0))
-    np.testing.assert_allclose(decode_actions(net.act(obs[:1], None, rng), "vector")[1],
-                               net.mean_shots(obs[:1])[2], atol=1e-12)
+        NetworkPlayer(NetworkPlayerConfig(action="vector"), Learner(NetworkConfig(output_size=2)))
+    # greedy at rank 0: the shot played is the network's own, power and angle
+    net = NetworkPlayer(NetworkPlayerConfig(), Learner(NetworkConfig(seed=3)), greedy=True)
+    x = np.random.default_rng(1).random((5, 75)).astype(np.float32)
+    power, angle = decode_actions(net.act(x, None, rng), "vector")
+    mean_power, mean_angle = decode_actions(net.learner.predict(x), "vector")
+    np.testing.assert_allclose(power, mean_power, atol=1e-12)
+    np.testing.assert_allclose(angle, mean_angle, atol=1e-12)
+    assert np.ptp(power) > 1e-4  # (the outputs differ between states: the check above is not vacuous)
 
 
 def test_shot_encoding_round_trip():
@@ -499,7 +506,7 @@ def test_tanh_hidden_layers_keep_outputs_in_the_unit_interval_and_learn_faster_o
 
     from cuelearn.agents.network import Learner, NetworkConfig
 
-    with pytest.raises(ValueError, match="unknown activation"):
+    with pytest.raises(ValueError, match="activation must be one of sigmoid, tanh"):
         NetworkConfig(activation="relu6")
     # the same tiny imitation task (output = a fixed nonlinear function of the input)
     rng = np.random.default_rng(0)

@@ -33,15 +33,37 @@ def test_commands_import_no_torch_or_matplotlib():
 
 
 def test_evaluate_json_contract(capsys):
-    assert main(["evaluate", "random", "--games", "3", "--seed", "2", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    for k in METRIC_KEYS:
-        assert set(out[k]) == {"mean", "ci95"} and len(out[k]["ci95"]) == 2
-        assert out[k]["ci95"][0] <= out[k]["mean"] <= out[k]["ci95"][1]
-    assert out["shots"] > 0 and out["games"] == 3
-    assert main(["evaluate", "expert", "--games", "2", "--layouts", "rack", "--max-shots", "20"]) == 0
+    assert main(["evaluate", "random", "expert:rank=2", "--games", "3", "--seed", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert (doc["games"], doc["seed"], doc["layouts"]) == (3, 2, "random")
+    assert [row["player"] for row in doc["players"]] == ["random", "expert:rank=2"]
+    for out in doc["players"]:
+        for k in METRIC_KEYS:
+            assert set(out[k]) == {"mean", "ci95"} and len(out[k]["ci95"]) == 2
+            assert out[k]["ci95"][0] <= out[k]["mean"] <= out[k]["ci95"][1]
+        assert out["shots"] > 0 and out["games"] == 3
+    assert doc["players"][1]["settings"]["rank"] == 2.0
+    assert main(["evaluate", "expert", "random", "--games", "2", "--layouts", "rack", "--max-shots", "20"]) == 0
     text = capsys.readouterr().out
     assert "white_potted_rate" in text and "95% CI" in text
+    header = next(line for line in text.splitlines() if line.startswith("metric"))
+    assert header.split()[1:] == ["expert", "random"]  # one table, a column per spec
+
+
+@pytest.mark.parametrize("spec,message", [
+    ("nobody", "unknown player 'nobody'"),
+    ("expert:foo=1", "takes no key 'foo'"),
+    ("expert:rank=-1", "rank must have a value >= 0"),
+    ("expert:rank=abc", "expected a number"),
+    ("expert:rank", "no such run folder"),
+    ("random:rank=1", "takes no key 'rank' (keys: none)"),
+    ("expert:rank=1,rank=2", "sets rank twice"),
+    (":rank=1", "names no player"),
+])
+def test_bad_player_specs_are_one_sentence(spec, message, capsys):
+    assert main(["evaluate", spec, "--games", "1"]) == 2
+    err = _err_line(capsys)
+    assert err.startswith("cuelearn evaluate: error: ") and message in err, err
 
 
 @pytest.mark.parametrize("content", [b"", b"not a weights file at all" * 20, b"\x80\x04K\x01."])
@@ -52,7 +74,9 @@ def test_evaluate_bad_file_is_a_one_line_error(tmp_path, capsys, content):
     err = _err_line(capsys)
     assert err.startswith("cuelearn evaluate: error: ") and str(p) in err
     assert main(["evaluate", str(tmp_path / "missing"), "--games", "1"]) == 2
-    assert "does not exist" in _err_line(capsys)
+    assert "no such run folder or weights file" in _err_line(capsys)
+    assert main(["evaluate", str(tmp_path), "--games", "1"]) == 2
+    assert "not a run folder (it has no model.safetensors)" in _err_line(capsys)
 
 
 def test_train_then_evaluate_and_user_errors(tmp_path, capsys):
@@ -65,7 +89,12 @@ def test_train_then_evaluate_and_user_errors(tmp_path, capsys):
     assert main(args) == 2
     assert "--resume" in _err_line(capsys)
     assert main(["train", "--resume", "--out", str(tmp_path / "nothing")]) == 2
-    assert "no checkpoint" in _err_line(capsys)
+    assert "there is no run folder" in _err_line(capsys)
+    assert main(["train", "--resume", "--out", str(run), "--seed", "5"]) == 2
+    assert "--seed 5 differs from the run's 0" in _err_line(capsys)
+    (tmp_path / "file").write_text("x")
+    assert main(["train", "--out", str(tmp_path / "file"), "--shots", "16"]) == 2
+    assert "is a file, not a folder" in _err_line(capsys)
     assert main(["train", "--out", str(tmp_path / "x"), "--seed", "-1"]) == 2
     assert "seed" in _err_line(capsys)
     assert main(["train", "--out", str(tmp_path / "x"), "--momentum", "1.5"]) == 2
@@ -76,10 +105,9 @@ def test_train_then_evaluate_and_user_errors(tmp_path, capsys):
     assert meta["shots"] == 96 and meta["resumed"] == 1
     assert main(["evaluate", str(run), "--games", "2", "--json", "--max-shots", "30"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["settings"]["observation"] == "tuples" and out["games"] == 2
-    with pytest.raises(SystemExit):
-        main(["train", "--out", str(tmp_path / "y"), "--hidden", "0,5"])
-    assert "hidden sizes must be positive" in capsys.readouterr().err
+    assert out["players"][0]["settings"]["observation"] == "tuples" and out["games"] == 2
+    assert main(["train", "--out", str(tmp_path / "y"), "--hidden", "0,5"]) == 2
+    assert "hidden must have entries >= 1" in _err_line(capsys)
     assert main(["reproduce", "--only", "table9"]) == 2
     assert "--only" in _err_line(capsys)
 
@@ -115,7 +143,7 @@ def test_demo_writes_the_report_with_plots_and_a_gif(tmp_path, capsys):
     text = (rep / "REPORT.md").read_text()
     assert "## Demo" in text and "random" in text and "expert" in text and "demo_game.gif" in text
     assert "cuelearn preset (64 shots)" in text
-    assert json.loads((tmp_path / "demo-cuelearn" / "config.json").read_text())["symmetry"] is True
+    assert json.loads((tmp_path / "demo-cuelearn" / "config.json").read_text())["player"]["reinforcement"]["symmetry"] is True
     for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif", "demo_cuelearn_learning_curve.png"):
         assert (rep / "figures" / name).stat().st_size > 1000, name
     assert (rep / "figures" / "demo_game.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import itertools
 import math
 import subprocess
@@ -15,7 +17,8 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 import cuelearn.env  # noqa: F401  (registers cuelearn/Pool-v0)
-from cuelearn.env import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding, PoolEnv, PoolVectorEnv
+from cuelearn.encodings import ACTIONS, OBSERVATIONS, ActionEncoding, ObservationEncoding
+from cuelearn.env import PoolEnv, PoolVectorEnv
 from cuelearn.game import BALL_IDS, Layout, PoolGame, rack_layout
 from cuelearn.physics import get_table
 from cuelearn.render import RED_BGR, WHITE_BGR, TopView, to_gray
@@ -291,8 +294,7 @@ def test_vector_env_equals_single_envs_on_every_path_of_the_rules():
 
 
 def test_vector_env_takes_back_changed_games():
-    """A game changed between steps (as experiments.common.restore_tables
-    does) is what the next step plays on."""
+    """A game changed between steps is what the next step plays on."""
     lay = Layout("pool-7ft", {"white": (0.4, L / 2), "r1": (0.0296, L / 2), "r2": (0.6, 1.5)})
     vec = PoolVectorEnv(2, action="angle")
     vec.reset(seed=0)
@@ -305,6 +307,34 @@ def test_vector_env_takes_back_changed_games():
     assert r[1] == o.reward == 10.0 and info["potted"][1] == ("r1",) and info["total"][1] == 15.0
     np.testing.assert_array_equal(obs[1], vec.obs_encoding.encode(game.state))
     assert vec.games[1].shots == 1 and vec.games[0].shots == 2
+
+
+def test_vector_env_state_round_trip_continues_exactly():
+    """set_state(get_state()) on a fresh env: the same future, step for step
+    (autoresets, layout draws and the tables' own generators included)."""
+    def play(vec, steps, seed):
+        rng = np.random.default_rng(seed)
+        out = []
+        for _ in range(steps):
+            o, r, te, tr, info = vec.step(rng.random((4, 3)).astype(np.float32))
+            out.append((o, r, te, tr, info.get("potted"), info.get("first_hit")))
+        return out
+
+    a = PoolVectorEnv(4, layout="random", max_shots=3)
+    a.reset(seed=7)
+    play(a, 4, 0)
+    arrays, info = a.get_state()
+    json.dumps(info)  # the non-array part is JSON
+    b = PoolVectorEnv(4, layout="random", max_shots=3)
+    b.reset(seed=99)
+    b.set_state(arrays, info)
+    np.testing.assert_array_equal(a.observations(), b.observations())
+    for (x, y) in zip(play(a, 6, 1), play(b, 6, 1)):
+        for u, v in zip(x, y):
+            np.testing.assert_array_equal(u, v)
+    assert [bb.reds.tolist() for bb in a.balls()] == [bb.reds.tolist() for bb in b.balls()]
+    with pytest.raises(ValueError, match="4 tables but the env has 2"):
+        PoolVectorEnv(2).set_state(arrays, info)
 
 
 def test_vector_env_render_and_finished_game():

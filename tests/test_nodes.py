@@ -350,6 +350,10 @@ def test_default_config_is_loopback_peer_without_multicast():
     assert sim_node_config(connect=["tcp/10.0.0.2:7447"]).listen == ["tcp/127.0.0.1:0"]
     cc = client_config()
     assert cc.connect == ["tcp/127.0.0.1:7447"] and cc.listen == ["tcp/127.0.0.1:0"]
+    # the port a node logs is the one it listens on, never ":0"
+    (given,) = cc.with_ports().listen
+    assert given.startswith("tcp/127.0.0.1:") and int(given.rsplit(":", 1)[1]) > 0
+    assert "listening on tcp/127.0.0.1:0" not in cc.with_ports().describe()
     conf = make_zenoh_config(listen=["tcp/127.0.0.1:0"], connect=["tcp/127.0.0.1:9"])
     assert json.loads(conf.get_json("mode")) == "peer"
     assert json.loads(conf.get_json("scouting/multicast/enabled")) is False
@@ -378,7 +382,7 @@ def test_config_file_is_the_base(tmp_path):
 @pytest.fixture(scope="module")
 def sim():
     port = free_port()
-    node = start_sim(port, "ta,tb,tc,tp1", "--max-shots", str(MAX_SHOTS))
+    node = start_sim(port, "ta,tb,tc,tp1,tw", "--max-shots", str(MAX_SHOTS))
     yield port, node
     rc = node.terminate()
     assert rc == 0, "\n".join(node.err[-20:])
@@ -420,9 +424,9 @@ def test_topics_agree_with_shot_replies(sim):
     # the shot counter, the running total and the paper's scoring
     assert [r["shots"] for r in replies] == list(range(1, len(shots) + 1))
     assert np.isclose(replies[-1]["total"], sum(r["reward"] for r in replies))
-    from cuelearn.game import score_turn
-    for r in replies:
-        assert r["reward"] == score_turn(len(r["potted"]), r["white_potted"], r["hit_red"])
+    for r in replies:  # the paper's scoring, written out: +10 a red potted, -8 the white, +0.5 a red hit alone
+        n, white = len(r["potted"]), r["white_potted"]
+        assert r["reward"] == 10.0 * n + (-8.0 if white else (0.5 if n == 0 and r["hit_red"] else 0.0))
         potted_now = {b["id"] for b in r["balls"] if b["potted"]}
         assert set(r["potted"]) <= potted_now
     # images: 98,304 bytes each, the attachment is the seq, one per balls message, and they change with the balls
@@ -435,9 +439,34 @@ def test_topics_agree_with_shot_replies(sim):
     assert replay_in_process(start, shots) == [r["balls"] for r in replies]
 
 
+def test_the_docs_subscriber_example_watches_the_topics(sim):
+    """docs/nodes.md's subscriber snippet, run as written (its endpoint and its minute
+    pointed at this test's sim node), sees the reset's balls and the shot's score."""
+    port, _ = sim
+    text = (ROOT / "docs" / "nodes.md").read_text()
+    code = text.split("<!-- watch-topics -->\n```python\n", 1)[1].split("```", 1)[0]
+    code = code.replace("tcp/127.0.0.1:7447", endpoint(port)).replace("time.sleep(60)", "time.sleep(8)")
+    watcher = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        time.sleep(2.0)  # let it subscribe
+        with client(port) as s:
+            wait_table(s, "tw")
+            c = TableClient(s, "tw", timeout=10)
+            c.reset("random", 5)
+            c.shot(0.5, 1.0)
+        out, err = watcher.communicate(timeout=30)
+    finally:
+        watcher.kill()
+    assert watcher.returncode == 0, err
+    lines = out.splitlines()
+    assert any(line.startswith("cuelearn/tw/balls ") for line in lines), out
+    assert any(line.startswith("cuelearn/tw/score ") and "'reward'" in line for line in lines), out
+
+
 def test_top_view_is_the_render_of_the_balls(sim):
-    from cuelearn.nodes.brains import state_from_message
     from cuelearn.nodes.sim_node import default_renderer
+    from cuelearn.physics import BallState
 
     port, _ = sim
     with client(port) as s:
@@ -446,7 +475,9 @@ def test_top_view_is_the_render_of_the_balls(sim):
         c = TableClient(s, "tb", timeout=10)
         b = subscribed_reset(c, rec, "random", 3)
         payload = next(p for p, a in rec.get("tb", "top_view") if int(a) == b["seq"])
-    expected = default_renderer()(state_from_message(b))
+    state = BallState.from_arrays([x["id"] for x in b["balls"]], [(x["x"], x["y"]) for x in b["balls"]],
+                                  pocketed=[x["potted"] for x in b["balls"]])
+    expected = default_renderer()(state)
     assert np.array_equal(C.decode_top_view(payload), expected)
     assert expected.shape == (128, 256, 3) and expected.dtype == np.uint8
 
@@ -659,69 +690,77 @@ def test_deployment_through_a_router_with_config_files(tmp_path):
 
 
 def test_a_learning_player_node_learns_as_its_run_did(tmp_path):
-    """The node's learning is the run's own (``agents.reinforcement_for_run``,
-    shared with the trainer): method, expert and replay settings of a
+    """The node's player is the run's own (one ``NetworkPlayer`` built from the
+    config its weights carry): method, expert and replay settings of a
     cuelearn-preset run carry over."""
     pytest.importorskip("torch")
     from cuelearn.experiments.train import TrainConfig, Trainer
-    from cuelearn.nodes.brains import make_brain
+    from cuelearn.nodes.brain import make_brain
 
     run = tmp_path / "preset"
     cfg = TrainConfig.preset("cuelearn", shots=32, num_envs=16)
     Trainer(cfg, run).run(progress=False)
     brain = make_brain(str(run), learn=True, out=str(tmp_path / "online"))
-    r = brain.reinforcement
+    r, e = brain.player.reinforcement, cfg.player.exploration
     assert (r.method, r.replay_targets, r.replay_batch, r.replay_size, r.symmetry) == \
-        ("negative-neutral", "expert", 32, cfg.replay_size, True)
+        ("negative-neutral", "expert", 32, cfg.player.reinforcement.replay_size, True)
     assert (r.expert.prefer_clear, r.expert.arrive_speed, r.expert.choice) == (False, 0.5, "first")
-    assert (brain.exploration.step, brain.exploration.target_success) == (cfg.confidence_step, cfg.target_success)
+    assert (brain.player.exploration.step, brain.player.exploration.target_success) == \
+        (e.confidence_step, e.target_success)
+    brain.checkpoint(final=True)
 
 
 def test_network_player_learns_online_and_checkpoints(sim, tmp_path):
     """A weights file plays through the graph; with --learn it trains on every reply and writes
     weights and a checkpoint that load again."""
     pytest.importorskip("torch")
-    from cuelearn.agents import Learner, NetworkConfig
+    from cuelearn.agents import Learner, NetworkPlayerConfig
     from cuelearn.agents.checkpoint import load_checkpoint, load_weights, save_weights
+    from cuelearn.agents.config import NetworkConfig, ReinforcementSection
+    from cuelearn.configs import to_dict
 
     port, _ = sim
     run = tmp_path / "run"
     run.mkdir()
+    player_config = to_dict(NetworkPlayerConfig(reinforcement=ReinforcementSection(method="negative")))
     save_weights(run / "model.safetensors", Learner(NetworkConfig(seed=3)),
-                 {"observation": "tuples", "action": "vector", "method": "negative"})
+                 {"player": player_config, "confidence": 0.0, "shots": 0})
     out = tmp_path / "online"
     player = Node("player-node", str(run), "--tables", "tp1", "--games", "1", "--learn", "--out", str(out),
                   "--checkpoint-every", "20", "--seed", "4", "--connect", endpoint(port))
     assert player.wait(90) == 0, "\n".join(player.err)
     assert player.summary()["games"] == 1
     learner, cfg = load_weights(out)
-    assert cfg["observation"] == "tuples" and cfg["method"] == "negative" and cfg["shots"] == MAX_SHOTS
+    assert cfg["player"] == player_config and cfg["shots"] == MAX_SHOTS
     arrays, state = load_checkpoint(out / "checkpoint.safetensors")
-    assert state["shots"] == MAX_SHOTS and state["updates"] > 0 and "momentum.layers.0.weight" in arrays
-    # the online run is a run folder in train's layout: its logs have train's columns and its
-    # weights load where train's do
+    assert state["shots"] == MAX_SHOTS and state["player"]["updates"] > 0 and "momentum.layers.0.weight" in arrays
+    # the online run is a run folder in train's layout (agents.RunFolder): train's columns, and
+    # its weights load where train's do
+    from cuelearn.agents import load_player
+    from cuelearn.agents.run_folder import SHOT_FIELDS
     from cuelearn.experiments import train as T
-    from cuelearn.experiments.evaluate import make_player
     from cuelearn.experiments.report import read_csv
-    from cuelearn.nodes import network_brain as NB
-    assert NB.SHOT_FIELDS == T.SHOT_FIELDS and NB.GAME_FIELDS == T.GAME_FIELDS
     shots = read_csv(out / "shots.csv")
     games = read_csv(out / "games.csv")
+    assert list(shots[0]) == list(SHOT_FIELDS)
     assert len(shots) == MAX_SHOTS and len(games) == 1 and int(games[0]["shots"]) == MAX_SHOTS
     assert T.run_summary(shots, games)["shots"] == MAX_SHOTS
     assert json.loads((out / "config.json").read_text())["num_envs"] == 1
-    make_player(str(out))
-    # it never overwrites a run (the command line turns these ValueErrors into one-line errors)
-    from cuelearn.nodes.brains import make_brain
-    with pytest.raises(ValueError, match="already holds a run"):
-        make_brain(str(run), learn=True, out=str(out))
+    load_player(str(out))
+    # an online run is continued, from its checkpoint; a training run is never written over
+    from cuelearn.nodes.brain import make_brain
+    again = make_brain(str(run), learn=True, out=str(out))
+    assert again.shots == MAX_SHOTS and again.player.learner.updates == state["player"]["updates"]
+    again.checkpoint(final=True)
+    with pytest.raises(ValueError, match="already holds a training run"):
+        make_brain(str(out), learn=True, out=str(run))
     # the weights changed: the online run trained
     before, _ = load_weights(run)
     obs = np.full((1, 75), 0.5, dtype=np.float32)
     assert not np.allclose(before.predict(obs), learner.predict(obs))
     # a network that does not fit the observation is a one-line user error
     bad = tmp_path / "bad.safetensors"
-    save_weights(bad, Learner(NetworkConfig(input_size=48)), {"observation": "tuples"})
+    save_weights(bad, Learner(NetworkConfig(input_size=48)), {"player": player_config})
     with pytest.raises(ValueError, match="48 inputs") as exc:
         make_brain(str(bad))
     assert "\n" not in str(exc.value)

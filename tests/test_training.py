@@ -18,7 +18,8 @@ import pytest
 pytest.importorskip("torch")
 
 from cuelearn.agents.checkpoint import load_weights  # noqa: E402
-from cuelearn.experiments.evaluate import evaluate_player, make_player  # noqa: E402
+from cuelearn.agents import load_player  # noqa: E402
+from cuelearn.experiments.evaluate import evaluate_player  # noqa: E402
 from cuelearn.experiments.report import read_csv  # noqa: E402
 from cuelearn.experiments.train import TrainConfig, Trainer  # noqa: E402
 
@@ -44,11 +45,10 @@ REWARD_MARGIN = 0.10  # trained reward per shot at least 0.1 above random's
 @pytest.fixture(scope="module")
 def ci_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "negative"
-    meta = Trainer(TrainConfig(method="negative", shots=CI_SHOTS, seed=0, num_envs=16), out).run(progress=False)
-    net, st = make_player(str(out))
-    trained = evaluate_player(net, games=EVAL_GAMES, seed=0, layouts="random", settings=st)
-    rnd, _ = make_player("random")
-    random_ = evaluate_player(rnd, games=EVAL_GAMES, seed=0, layouts="random")
+    meta = Trainer(TrainConfig.preset("paper", method="negative", shots=CI_SHOTS, seed=0, num_envs=16),
+                   out).run(progress=False)
+    trained = evaluate_player(load_player(str(out)), games=EVAL_GAMES, seed=0, layouts="random")
+    random_ = evaluate_player(load_player("random"), games=EVAL_GAMES, seed=0, layouts="random")
     return out, meta, trained, random_
 
 
@@ -96,11 +96,10 @@ STRONG_WHITE_MARGIN = 0.10
 def strong_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "cuelearn"
     meta = Trainer(TrainConfig.preset("cuelearn", shots=STRONG_SHOTS, seed=0), out).run(progress=False)
-    net, st = make_player(str(out))
-    trained = evaluate_player(net, games=STRONG_EVAL_GAMES, seed=0, layouts="random", settings=st)
-    rnd, _ = make_player("random")
-    random_ = evaluate_player(rnd, games=RANDOM_EVAL_GAMES, seed=0, layouts="random")
-    return out, meta, trained, random_, st
+    net = load_player(str(out))
+    trained = evaluate_player(net, games=STRONG_EVAL_GAMES, seed=0, layouts="random")
+    random_ = evaluate_player(load_player("random"), games=RANDOM_EVAL_GAMES, seed=0, layouts="random")
+    return out, meta, trained, random_, net.describe()
 
 
 def test_cuelearn_preset_scores_more_than_the_random_player(strong_run):
@@ -122,9 +121,9 @@ def test_cuelearn_preset_pots_the_white_less_than_the_random_player(strong_run):
 def test_cuelearn_preset_learned_to_aim(strong_run):
     """Behaviour beyond the score: on held-out layouts its shots head for a red
     far more often than an untrained network of the same configuration."""
-    from cuelearn.agents.expert import Expert, balls_from_state
+    from cuelearn.agents.expert import Expert
     from cuelearn.agents.network import Learner
-    from cuelearn.env import ObservationEncoding
+    from cuelearn.encodings import ObservationEncoding, balls_from_state
     from cuelearn.game import random_layout
 
     out, _, _, _, _ = strong_run
@@ -166,7 +165,8 @@ def test_run_folder_logs_and_plots(ci_run):
     saved = json.loads((out / "metadata.json").read_text())
     assert saved["finished"] and saved["summary"]["shots"] == len(shots)
     learner, info = load_weights(out)
-    assert info["observation"] == "tuples" and info["action"] == "vector" and 0 <= info["confidence"] <= 1
+    assert info["player"]["observation"] == "tuples" and info["player"]["action"] == "vector"
+    assert 0 <= info["confidence"] <= 1 and info["shots"] == meta["shots"]
 
 
 def _weights_equal(a, b) -> bool:
@@ -178,8 +178,8 @@ def _weights_equal(a, b) -> bool:
 
 def test_stop_and_resume_continue_the_same_run(tmp_path):
     cfg = dict(method="negative-neutral", shots=1600, num_envs=8, checkpoint_every=200, seed=3)
-    Trainer(TrainConfig(**cfg), tmp_path / "a").run(progress=False)
-    stopped = Trainer(TrainConfig(**cfg), tmp_path / "b").run(progress=False, stop_after=600)
+    Trainer(TrainConfig.preset("paper", **cfg), tmp_path / "a").run(progress=False)
+    stopped = Trainer(TrainConfig.preset("paper", **cfg), tmp_path / "b").run(progress=False, stop_after=600)
     assert not stopped["finished"] and stopped["shots"] == 600
     meta = Trainer(None, tmp_path / "b", resume=True).run(progress=False)
     assert meta["shots"] == 1600 and meta["resumed"] == 1 and meta["finished"]
@@ -244,7 +244,7 @@ def test_resume_after_a_kill_continues_the_same_run(tmp_path):
 
 def test_vector_env_tables_are_reset_at_once(tmp_path):
     """Every step is a real shot on every table: games end and restart in the same step."""
-    meta = Trainer(TrainConfig(method="positive", shots=320, num_envs=4, max_shots=10, seed=2),
+    meta = Trainer(TrainConfig.preset("paper", method="positive", shots=320, num_envs=4, max_shots=10, seed=2),
                    tmp_path / "r").run(progress=False)
     games = read_csv(tmp_path / "r" / "games.csv")
     shots = read_csv(tmp_path / "r" / "shots.csv")

@@ -24,7 +24,7 @@ import typing
 from dataclasses import MISSING, field, fields, is_dataclass
 from typing import Any, Iterator
 
-__all__ = ["ConfigError", "option", "validate", "from_dict", "to_dict", "leaves", "leaf_overrides", "merge",
+__all__ = ["ConfigError", "option", "validate", "from_dict", "to_dict", "leaves", "leaf_values", "leaf_overrides", "merge",
            "add_flags", "flags_given", "parse_text", "describe_value", "UINT32_MAX"]
 
 UINT32_MAX = 2 ** 32 - 1  # seeds typed by people: any 32-bit unsigned integer
@@ -105,15 +105,15 @@ def _check_value(path: str, tp, value: Any, meta: dict) -> Any:
     lo, hi = meta.get("lo"), meta.get("hi")
     items = value if isinstance(value, tuple) else (value,)
     for v in items:
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            if lo is not None and (v < lo or (meta.get("lo_open") and v == lo)):
-                rel = ">" if meta.get("lo_open") else ">="
-                what = "entries" if isinstance(value, tuple) else "a value"
-                bound = f"{rel} {lo:g}" + (f" and <= {hi:g}" if hi is not None else "")
-                raise ConfigError(f"{path} must have {what} {bound}, got {describe_value(value)}")
-            if hi is not None and v > hi:
-                what = "entries" if isinstance(value, tuple) else "a value"
-                raise ConfigError(f"{path} must have {what} <= {hi:g}, got {describe_value(value)}")
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and (
+                (lo is not None and (v < lo or (meta.get("lo_open") and v == lo))) or (hi is not None and v > hi)):
+            bounds = []
+            if lo is not None:
+                bounds.append(f"{'>' if meta.get('lo_open') else '>='} {lo:g}")
+            if hi is not None:
+                bounds.append(f"<= {hi:g}")
+            what = "entries" if isinstance(value, tuple) else "a value"
+            raise ConfigError(f"{path} must have {what} {' and '.join(bounds)}, got {describe_value(value)}")
     return value
 
 
@@ -189,6 +189,17 @@ def _leaf_index(cls) -> dict[str, tuple[tuple[str, ...], Any, dataclasses.Field]
                             f"{'.'.join(path)})")
         index[key] = (path, tp, f)
     return index
+
+
+def leaf_values(obj) -> dict[str, Any]:
+    """``{leaf key: value}`` of a config object."""
+    out = {}
+    for key, path, _, _ in leaves(type(obj)):
+        v = obj
+        for p in path:
+            v = getattr(v, p)
+        out[key] = v
+    return out
 
 
 def leaf_overrides(cls, values: dict[str, Any]) -> dict:

@@ -87,7 +87,7 @@ class RunFolder:
         if not p.is_dir():
             raise RunError(f"{p} is a file, not a run folder")
         if not self.checkpoint_file.exists():
-            raise RunError(f"{p} holds no checkpoint to continue (start it without --resume)")
+            raise RunError(f"{p} holds no checkpoint to continue")
         self.lock()
         return self.read_config()
 

@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("cuelearn.nodes.player")
     try:
         tables = parse_table_ids(args.tables)
-        conf = client_config(args.listen, args.connect, args.zenoh_config)
+        conf = client_config(args.listen, args.connect, args.zenoh_config).with_ports()
     except (ContractError, ConfigError) as exc:
         raise UserError(str(exc)) from None
     if args.games is not None and args.games < 1:

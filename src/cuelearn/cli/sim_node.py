@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("cuelearn.nodes.sim")
     try:
         tables = parse_table_ids(args.table_id)
-        conf = sim_node_config(args.listen, args.connect, args.zenoh_config)
+        conf = sim_node_config(args.listen, args.connect, args.zenoh_config).with_ports()
     except (ContractError, ConfigError) as exc:
         raise UserError(str(exc)) from None
     if args.max_shots < 1:

@@ -8,7 +8,8 @@ log (``shots.csv``), a per-game summary (``games.csv``) and plots into the run
 folder; checkpoints every ``--checkpoint-every`` shots, so a kill loses at
 most those shots and ``--resume`` continues the run. The configuration flags
 are generated from ``TrainConfig`` (help and defaults stated there once);
-each overrides the chosen preset.
+each overrides the chosen preset. With ``--resume`` they may be repeated
+with the run's own values, never changed (``--shots`` sets a new total).
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the flags below override it")
     p.add_argument("--shots", type=int, default=None,
                    help=f"shots to train for (default {TrainConfig().shots}; with --resume: a new total, "
-                        "default the run's own)")
+                        "default the run's own). Every step plays one shot on each of the --num-envs tables, "
+                        "so the run ends at the first whole step that reaches it (1000 shots on 16 tables: "
+                        "1008); a multiple of --num-envs is exact")
     p.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     add_flags(p.add_argument_group("configuration"), TrainConfig, skip=_SKIP, presets=PRESETS)
@@ -52,17 +55,20 @@ def run(args) -> int:
 
     from cuelearn.cli.main import UserError
 
-    from ..configs import flags_given
+    from ..configs import flags_given, leaf_values
     from ..experiments.train import TrainConfig, Trainer
 
     out = Path(args.out)
     try:
         if args.resume:
-            changed = flags_given(args, TrainConfig, skip=_SKIP)
-            if changed:
-                flag = "--" + next(iter(changed)).replace("_", "-")
-                raise UserError(f"{flag} cannot change a run that exists; --resume takes only --shots")
             trainer = Trainer(TrainConfig(), out, resume=True, shots=args.shots)
+            given = flags_given(args, TrainConfig, skip=_SKIP)
+            have = leaf_values(trainer.config)
+            for key, value in given.items():
+                if value != have[key]:
+                    trainer.close()
+                    raise UserError(f"--{key.replace('_', '-')} {value} differs from the run's {have[key]}; "
+                                    "a resumed run keeps its configuration (only --shots may change)")
         else:
             trainer = Trainer(config_from_args(args), out)
     except ValueError as exc:
@@ -73,7 +79,9 @@ def run(args) -> int:
     else:
         s = meta.get("summary") or {}
         state = "interrupted" if meta["interrupted"] else ("finished" if meta["finished"] else "stopped")
-        print(f"{state}: {meta['shots']} shots, {meta['games']} games, {meta['shots_per_s']} shots/s; "
+        asked = trainer.config.shots
+        rounded = f" ({asked} asked, rounded up to whole steps)" if meta["finished"] and meta["shots"] != asked else ""
+        print(f"{state}: {meta['shots']} shots{rounded}, {meta['games']} games, {meta['shots_per_s']} shots/s; "
               f"reward {s.get('mean_reward', float('nan')):+.3f}/shot, white potted "
               f"{100 * s.get('white_potted_rate', float('nan')):.1f}%, confidence {meta['confidence']:.2f}")
         print(f"run folder: {out}")

@@ -54,7 +54,8 @@ class TrainConfig:
     150-100-20 sigmoid network, positive reinforcement) on 16 tables, games
     from seeded random layouts (evaluation is on held-out ones)."""
 
-    shots: int = option(5000, "shots to train for", lo=1, hi=10 ** 10)
+    shots: int = option(5000, "shots to train for (the run ends at the first whole step of num_envs shots "
+                              "that reaches it)", lo=1, hi=10 ** 10)
     seed: int = option(0, "training seed: network, noise and layouts", lo=0, hi=TRAIN_SEED_LIMIT - 1)
     num_envs: int = option(16, "tables played side by side", lo=1, hi=1024)
     layout: str = option("random", "how each game starts: seeded random layouts or the rack",
@@ -200,6 +201,11 @@ class Trainer:
         if resume:
             offsets = self._load()
         self.folder.open_logs(offsets)
+
+    def close(self) -> None:
+        """Release the run folder and the env without training (a run that is not run)."""
+        self.env.close()
+        self.folder.close()
 
     def _build(self) -> None:
         import torch

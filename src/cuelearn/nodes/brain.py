@@ -195,9 +195,11 @@ def make_brain(spec: str, *, learn: bool = False, seed: int | None = None, out: 
         raise ValueError("--out must not be the run being played (it would overwrite it)")
     run = RunFolder(out_dir)
     if run.holds_run():
-        run.open_existing()
-        arrays, state = run.load()
-        if "online" not in state:
+        state = None
+        if run.checkpoint_file.exists():
+            run.open_existing()
+            arrays, state = run.load()
+        if state is None or "online" not in state:
             run.close()
             raise ValueError(f"{out_dir} already holds a training run; give --out another folder")
         player.load_state_dict(arrays, state["player"], source=f"checkpoint {out_dir}")

@@ -78,6 +78,12 @@ class NodeConfig:
         """Build the ``zenoh.Config``."""
         return make_zenoh_config(listen=self.listen, connect=self.connect, config_file=self.config_file)
 
+    def with_ports(self) -> "NodeConfig":
+        """This configuration with every ``tcp/HOST:0`` listening endpoint given
+        a free port now, so that logs name the port the node listens on."""
+        return NodeConfig(listen=[_free_port_endpoint(e) for e in self.listen], connect=list(self.connect),
+                          config_file=self.config_file)
+
     def describe(self) -> str:
         parts = []
         if self.config_file:
@@ -87,6 +93,21 @@ class NodeConfig:
         if self.connect:
             parts.append("connecting to " + ", ".join(self.connect))
         return "; ".join(parts) or "zenoh defaults"
+
+
+def _free_port_endpoint(endpoint: str) -> str:
+    """``tcp/HOST:0`` -> ``tcp/HOST:PORT`` with a port free now (others as they are)."""
+    import socket
+
+    m = re.match(r"^tcp/(.+):0$", endpoint)
+    if not m:
+        return endpoint
+    host = m.group(1).strip("[]")
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        port = sock.getsockname()[1]
+    return f"tcp/{m.group(1)}:{port}"
 
 
 def sim_node_config(listen: Sequence[str] | None = None, connect: Sequence[str] | None = None,

@@ -1,0 +1,117 @@
+"""The package's layers: data flows one way, and no module imports itself back.
+
+Every ``import`` in ``src/cuelearn`` (top level or inside a function) is read
+from the source. A layer may import only the layers below it
+(``ALLOWED``); the modules' top-level imports form no cycle.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "cuelearn"
+
+# layer -> the layers it may import (besides itself); helpers of the package root sit below all
+_BASE = {"configs", "_version"}
+ORDER = ("physics", "game", "render", "encodings", "env", "agents")
+ALLOWED: dict[str, set[str]] = {name: set(ORDER[:i]) | _BASE for i, name in enumerate(ORDER)}
+ALLOWED["configs"] = set()
+ALLOWED["experiments"] = set(ORDER) | _BASE
+ALLOWED["nodes"] = set(ORDER) | _BASE
+ALLOWED["cli"] = set(ALLOWED) | {"experiments", "nodes"} | _BASE
+ALLOWED["env"].add("_gymnasium_plugin")  # the registration's strings, kept where the .pth hook finds them
+ALLOWED["_gymnasium_plugin"] = set()
+ALLOWED["__main__"] = {"cli"}
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(SRC.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _imports(path: Path, top_level_only: bool) -> set[str]:
+    """Absolute names of the cuelearn modules ``path`` imports."""
+    tree = ast.parse(path.read_text())
+    me = _module_name(path).split(".")
+    package = me if path.name == "__init__.py" else me[:-1]
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    out = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("cuelearn")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod.startswith("cuelearn"):
+                names = [f"{mod}.{a.name}" for a in node.names]
+                out |= {mod} | {n for n in names if _exists(n)}
+    return out
+
+
+def _exists(name: str) -> bool:
+    p = SRC.parent.joinpath(*name.split("."))
+    return p.with_suffix(".py").is_file() or (p / "__init__.py").is_file()
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "_version"
+
+
+def _sources() -> list[Path]:
+    return sorted(SRC.rglob("*.py"))
+
+
+def test_every_layer_imports_only_the_layers_below_it():
+    bad = []
+    for path in _sources():
+        me = _layer(_module_name(path))
+        if me == "_version":
+            continue
+        for target in _imports(path, top_level_only=False):
+            layer = _layer(target)
+            if layer != me and layer not in ALLOWED[me]:
+                bad.append(f"{_module_name(path)} imports {target}")
+    assert not bad, bad
+
+
+def test_no_import_cycle():
+    graph = {_module_name(p): {t for t in _imports(p, top_level_only=True) if _exists(t)} for p in _sources()}
+    # importing a submodule runs its package's __init__ first: a module imports its parents too
+    for mod in list(graph):
+        for dep in list(graph[mod]):
+            parts = dep.split(".")
+            graph[mod] |= {".".join(parts[:i]) for i in range(2, len(parts))} - {mod}
+    for mod, deps in graph.items():
+        graph[mod] = {d for d in deps if d != mod and not mod.startswith(d + ".")}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m: str) -> None:
+        state[m] = 1
+        stack.append(m)
+        for d in graph.get(m, ()):
+            if state.get(d) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(d):] + [d]))
+            if d not in state:
+                visit(d)
+        stack.pop()
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m)
+
+
+def test_the_walker_sees_imports():
+    """The checks above are not vacuous: the walker finds known imports."""
+    deps = _imports(SRC / "agents" / "players.py", top_level_only=True)
+    assert "cuelearn.encodings" in deps and "cuelearn.agents.exploration" in deps
+    assert "cuelearn.agents.network_player" in _imports(SRC / "experiments" / "train.py", top_level_only=False)
