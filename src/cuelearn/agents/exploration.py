@@ -57,7 +57,7 @@ Defaults: step = 0.01, q = 0.2, c starts at 0.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -138,14 +138,3 @@ class Exploration:
         s = 1.0 if success else 0.0
         self.confidence = min(1.0, max(0.0, self.confidence + self.step * (s - self.target_success)))
         return self.confidence
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "Exploration":
-        known = set(cls.__dataclass_fields__)
-        unknown = set(d) - known
-        if unknown:
-            raise ValueError(f"unknown exploration keys: {', '.join(sorted(unknown))}")
-        return cls(**d)

@@ -168,11 +168,3 @@ def load_player(spec: str, *, learn: bool = False, seed: int | None = None, defa
     if table is not None and table != player.table:
         raise SpecError(f"{name} was trained on {player.table}; it cannot play on {table}")
     return player
-
-
-def describe_spec_keys() -> dict[str, dict[str, str]]:
-    """{player: {key: help}} for the docs and ``--help``."""
-    out = {}
-    for name, (cls, _) in {**PLAYERS, "RUN_OR_WEIGHTS": (NetworkSpec, None)}.items():
-        out[name] = {key: f.metadata.get("help", "") for key, _, _, f in leaves(cls)}
-    return out
