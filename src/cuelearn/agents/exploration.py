@@ -62,7 +62,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["Exploration", "SIGMA_PHI", "SIGMA_V", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01"]
+__all__ = ["Exploration", "SIGMA_PHI", "SIGMA_V", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01", "draw_rows"]
 
 SIGMA_PHI = math.radians(0.125)  # rad, tournament noise on the cue angle, per rank unit
 SIGMA_V = 0.075  # m/s, tournament noise on the cue speed, per rank unit
@@ -74,6 +74,22 @@ def reflect01(x: np.ndarray) -> np.ndarray:
     """Fold values into [0, 1] by reflection at 0 and 1."""
     y = np.mod(np.asarray(x, dtype=np.float64), 2.0)
     return np.where(y > 1.0, 2.0 - y, y)
+
+
+def draw_rows(rngs, n: int, draw) -> np.ndarray:
+    """Per-row draws for a batch of ``n`` tables from one generator per row:
+    row ``i`` is ``draw(rngs[i])`` (a number or a 1-D array), stacked (n, ...).
+
+    Players take ``rng`` as one ``numpy.random.Generator`` for the whole
+    batch, or as a sequence of ``n`` Generators, one per table row, so that a
+    table's shots depend only on its own stream, not on which tables share
+    the batch (the match runner gives each frame its own streams).
+    """
+    if len(rngs) != n:
+        raise ValueError(f"rng: {len(rngs)} generators for a batch of {n} tables (give one per table or a single one)")
+    if n == 0:
+        return np.zeros((0,))
+    return np.array([draw(g) for g in rngs], dtype=np.float64)
 
 
 @dataclass
@@ -116,13 +132,18 @@ class Exploration:
         sa = self.rank * SIGMA_PHI + free * self.sigma_a_full
         return sp, sa
 
-    def sample(self, power, angle, rng: np.random.Generator, confidence=None) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, power, angle, rng, confidence=None) -> tuple[np.ndarray, np.ndarray]:
         """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi).
-        ``confidence``: per-table confidences (B,) instead of the player's one."""
+        ``confidence``: per-table confidences (B,) instead of the player's one.
+        ``rng``: one Generator for the batch, or B of them, one per row (row i
+        then draws its two normals, power's then angle's, from ``rng[i]``)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         a = np.asarray(angle, dtype=np.float64).reshape(-1)
         sp, sa = self.sigmas(confidence)
-        noise = rng.standard_normal((2, p.shape[0]))
+        if isinstance(rng, np.random.Generator):
+            noise = rng.standard_normal((2, p.shape[0]))
+        else:
+            noise = draw_rows(rng, p.shape[0], lambda g: g.standard_normal(2)).reshape(-1, 2).T
         return reflect01(p + sp * noise[0]), np.mod(a + sa * noise[1], 2.0 * math.pi)
 
     def next_confidence(self, confidence, success):

@@ -20,7 +20,7 @@ from typing import Sequence
 import numpy as np
 
 from .actions import action_size, decode_actions, encode_shots
-from .exploration import Exploration
+from .exploration import Exploration, draw_rows
 from .expert import Balls, Expert
 
 __all__ = ["Player", "RandomPlayer", "ExpertPlayer", "NetworkPlayer"]
@@ -30,6 +30,10 @@ class Player:
     """Base class: ``act(obs, balls, rng) -> (B, action_size)`` actions.
 
     ``needs_balls`` says whether ``balls`` (one ``Balls`` per table) must be given.
+    ``rng``: one ``numpy.random.Generator`` for the batch, or a sequence of
+    B Generators, one per table row, each row's draws taken from its own
+    (``exploration.draw_rows``), so a table's shots do not depend on which
+    tables share the batch.
     """
 
     name = "player"
@@ -47,8 +51,12 @@ class RandomPlayer(Player):
 
     def act(self, obs, balls, rng):
         n = np.asarray(obs).shape[0]
-        power = rng.uniform(0.0, 1.0, n)
-        angle = rng.uniform(0.0, 2.0 * math.pi, n)
+        if isinstance(rng, np.random.Generator):
+            power = rng.uniform(0.0, 1.0, n)
+            angle = rng.uniform(0.0, 2.0 * math.pi, n)
+        else:  # one generator per row: its power, then its angle
+            shots = draw_rows(rng, n, lambda g: (g.uniform(0.0, 1.0), g.uniform(0.0, 2.0 * math.pi))).reshape(-1, 2)
+            power, angle = shots[:, 0], shots[:, 1]
         return encode_shots(power, angle, self.action_encoding)
 
 

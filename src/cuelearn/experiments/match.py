@@ -1,0 +1,341 @@
+"""Matches: two players play frames of the two-player game (``game.frame``)
+side by side on many tables.
+
+How a match is played
+---------------------
+Frames are dealt to ``tables`` tables (a ``FrameBatch``); a table whose frame
+ends takes the next frame waiting. At each step every table with a frame in
+progress plays one shot, all in one ``simulate_batch`` call: the tables where
+it is A's visit go to A in one ``act`` call, the rest to B in another. Frame
+``k`` is broken by A when ``k`` is even and by B when it is odd.
+
+Randomness, and why results do not depend on the batching: each frame has
+its own generators, ``numpy.random.SeedSequence([seed, k, side])`` for
+player A (side 0) and B (side 1) in frame ``k``, and the players are called
+with ``rng`` = the list of the generators of the rows they are given, one per
+row (``Player.act`` draws row ``i``'s noise from ``rng[i]``). The physics and
+the rules are deterministic and tables do not interact, so a frame's shots,
+points and result depend only on (seed, k) and the players: playing frames
+0..N-1 on 16 tables, on 1, or in chunks (0-9 then 10..N-1, or any subset
+through ``frames=[...]``) gives the same per-frame records
+(``tests/test_match.py``). This is what lets the ladder resume a killed run
+exactly. A player that keeps state from frame to frame (the optional hooks
+below, e.g. ``agents.adaptive``) is the exception: what it learns depends on
+the order frames end in, so its results are reproducible for the same
+arguments but depend on ``tables`` (play ``tables=1`` for frames one after
+another).
+
+Players as the evaluation plays them: their rank noise is applied inside
+``act`` as always; a network player with exploration on (``explore > 0``)
+keeps a confidence per frame, starting from its own and following its rule
+after each of its shots, as ``evaluate`` does per game. A player is read
+through ``action_encoding`` (how its actions decode), ``needs_balls`` and an
+optional ``observation`` attribute (the observation encoding it reads;
+"tuples" when absent).
+
+Optional hooks on a player, looked up by name:
+
+* ``frame_player(frame) -> Player``: who plays frame ``frame`` for it (called
+  when the frame starts; default: itself);
+* ``frame_over(result)``: called when a frame it played ends (frames ending
+  at the same step in frame order), ``result`` a dict seen from its side:
+  ``frame``, ``score`` (1 win, 0.5 draw, 0 loss), ``points``,
+  ``opponent_points``, ``shots``, ``side`` ("A" or "B").
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..agents.actions import decode_actions
+from ..agents.expert import Balls
+from ..agents.players import NetworkPlayer, Player
+from ..game.frame import FrameBatch, breaker_of, frame_score
+from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
+from ..physics import POCKETED
+from .evaluate import bootstrap_ci
+
+__all__ = ["play_match", "MatchResult", "frame_rngs", "summarise_frames", "SIDE_A", "SIDE_B"]
+
+SIDE_A = 0
+SIDE_B = 1
+_PURPOSE_BOOT = 0xB007  # the seed stream of the match's bootstrap
+MAX_SEED = 2 ** 63
+
+
+def frame_rngs(seed: int, frame: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The generators of A and B in frame ``frame`` of a match seeded ``seed``."""
+    return (np.random.default_rng(np.random.SeedSequence([int(seed), int(frame), SIDE_A])),
+            np.random.default_rng(np.random.SeedSequence([int(seed), int(frame), SIDE_B])))
+
+
+@dataclass
+class MatchResult:
+    """A match's outcome, seen from A.
+
+    records: one dict per frame, in frame order (``frame``, ``breaker``
+    ("A"/"B"), ``score_a`` (1/0.5/0), ``points`` [A, B], ``shots``,
+    ``shots_a``, ``shots_b``, ``visits`` [A, B], ``best_visit`` [A, B] (most
+    points in one visit), ``reds_left``, ``ended`` ("cleared" or "shot limit")).
+    wins, draws, losses: A's. score: A's (wins + draws/2)/frames with a 95%
+    percentile bootstrap interval over frames (``{"mean", "ci95"}``).
+    points_a, points_b: mean points per frame. shots_per_frame: mean shots of
+    a frame (both players). seconds: wall time of the play.
+    """
+
+    a: str
+    b: str
+    records: list[dict]
+    wins: int
+    draws: int
+    losses: int
+    score: dict
+    points_a: float
+    points_b: float
+    shots_per_frame: float
+    seconds: float
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def frames(self) -> int:
+        return len(self.records)
+
+    def to_json(self, records: bool = True) -> dict:
+        out = {"a": self.a, "b": self.b, "frames": self.frames, "wins": self.wins, "draws": self.draws,
+               "losses": self.losses, "score": self.score, "points_a": self.points_a, "points_b": self.points_b,
+               "shots_per_frame": self.shots_per_frame, "seconds": round(self.seconds, 3),
+               "frames_per_s": round(self.frames / max(self.seconds, 1e-9), 2), "settings": self.settings,
+               "ci_method": "percentile bootstrap over frames, 2,000 resamples"}
+        if records:
+            out["records"] = self.records
+        return out
+
+
+def summarise_frames(records: Sequence[dict], seed: int = 0) -> dict:
+    """Wins/draws/losses of A, A's score with its 95% bootstrap interval over
+    frames (seeded by ``seed``), mean points and shots per frame, from
+    per-frame records (``MatchResult.records``)."""
+    s = np.array([r["score_a"] for r in records], dtype=np.float64)
+    pa = np.array([r["points"][0] for r in records], dtype=np.float64)
+    pb = np.array([r["points"][1] for r in records], dtype=np.float64)
+    sh = np.array([r["shots"] for r in records], dtype=np.float64)
+    n = s.size
+    score = bootstrap_ci(s, None, np.random.default_rng([int(seed), _PURPOSE_BOOT]))
+    return {"wins": int(np.count_nonzero(s == 1.0)), "draws": int(np.count_nonzero(s == 0.5)),
+            "losses": int(np.count_nonzero(s == 0.0)), "score": score,
+            "points_a": float(pa.mean()) if n else math.nan, "points_b": float(pb.mean()) if n else math.nan,
+            "shots_per_frame": float(sh.mean()) if n else math.nan}
+
+
+def _frame_list(frames) -> list[int]:
+    if isinstance(frames, (int, np.integer)):
+        if int(frames) < 1:
+            raise ValueError(f"frames must be >= 1, got {frames}")
+        return list(range(int(frames)))
+    try:
+        ks = [int(k) for k in frames]
+    except TypeError:
+        raise ValueError(f"frames must be a number of frames or a sequence of frame indices, got {frames!r}") from None
+    if not ks:
+        raise ValueError("frames must name at least one frame")
+    if min(ks) < 0:
+        raise ValueError(f"frame indices must be >= 0, got {min(ks)}")
+    if len(set(ks)) != len(ks):
+        raise ValueError("frames must not name a frame twice")
+    return ks
+
+
+def _check_player(p, what: str) -> None:
+    if not callable(getattr(p, "act", None)):
+        raise ValueError(f"{what} is not a player (it has no act method)")
+
+
+class _Encoders:
+    """Observation encodings by name, built once."""
+
+    def __init__(self, table):
+        self.table = table
+        self._enc = {}
+
+    def obs(self, name: str, pos, motion):
+        enc = self._enc.get(name)
+        if enc is None:
+            from ..env.encodings import ObservationEncoding
+
+            enc = self._enc[name] = ObservationEncoding(name, self.table)
+        return enc.encode_batch(pos, motion)
+
+
+def _balls(batch: FrameBatch, rows) -> list[Balls]:
+    t = batch.table
+    return [Balls(batch.pos[i, 0], batch.pos[i, 1:], batch.motion[i, 1:] != POCKETED, t.width, t.length)
+            for i in rows]
+
+
+def _live_confidence(p) -> bool:
+    return isinstance(p, NetworkPlayer) and p.exploration.explore > 0
+
+
+def play_match(player_a: Player, player_b: Player, frames=64, seed: int = 0, *, tables: int = 16,
+               table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
+               name_a: str | None = None, name_b: str | None = None,
+               on_frames: Callable[[list[dict]], None] | None = None, progress: bool = False) -> MatchResult:
+    """Play frames of the two-player game between ``player_a`` (A) and
+    ``player_b`` (B) on up to ``tables`` tables at once (module docstring).
+
+    Args:
+        frames: a number N (frames 0..N-1) or a sequence of frame indices
+            (e.g. ``range(10, 40)``: the rest of a match whose first 10 frames
+            were played; each frame's result is the same as in one run).
+        seed: the match's seed (an int >= 0): frame k's randomness is
+            ``SeedSequence([seed, k, side])``.
+        tables: how many frames are played side by side (batch size; does not
+            change any frame's result).
+        table, max_shots, max_speed: the game's (max_shots counts both
+            players' shots in a frame; max_speed in m/s at power 1).
+        name_a, name_b: names for the result (default: the players' ``name``).
+        on_frames: called after each step at which frames ended, with their
+            records (frame order) -- the ladder appends them to its log.
+        progress: a tqdm bar over frames.
+
+    Returns:
+        :class:`MatchResult` (records in frame order).
+
+    Raises:
+        ValueError: frames < 1 or a bad frame list, tables < 1, a seed that is
+        not an int in [0, 2^63), or a player without ``act``.
+    """
+    ks = _frame_list(frames)
+    if int(tables) < 1:
+        raise ValueError(f"tables must be >= 1, got {tables}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < MAX_SEED:
+        raise ValueError(f"seed must be an int in [0, 2^63), got {seed!r}")
+    _check_player(player_a, "player_a")
+    _check_player(player_b, "player_b")
+    seed = int(seed)
+    players = (player_a, player_b)
+    names = (name_a or getattr(player_a, "name", "A"), name_b or getattr(player_b, "name", "B"))
+    n_tab = min(int(tables), len(ks))
+    batch = FrameBatch(n_tab, table, max_shots=max_shots, max_speed=max_speed)
+    enc = _Encoders(batch.table)
+
+    frame_of = np.full(n_tab, -1, dtype=np.int64)
+    rngs: list[list] = [[None] * n_tab, [None] * n_tab]        # side -> row -> Generator
+    deleg: list[list] = [[None] * n_tab, [None] * n_tab]       # side -> row -> Player playing the frame
+    conf = np.zeros((2, n_tab))                                 # live network confidence per frame
+    side_shots = np.zeros((n_tab, 2), dtype=np.int64)
+    queue = list(ks)
+    queue.reverse()  # pop() takes the next frame
+    records: dict[int, dict] = {}
+
+    def start(rows) -> None:
+        for i in rows:
+            k = queue.pop()
+            frame_of[i] = k
+            rngs[0][i], rngs[1][i] = frame_rngs(seed, k)
+            for s in (0, 1):
+                p = players[s]
+                hook = getattr(p, "frame_player", None)
+                d = hook(k) if hook is not None else p
+                deleg[s][i] = d
+                conf[s, i] = d.exploration.confidence if _live_confidence(d) else 0.0
+            side_shots[i] = 0
+            batch.start([i], breaker_of(k))
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(ks), unit="frame", desc=f"{names[0]} v {names[1]}", dynamic_ncols=True)
+    t0 = time.perf_counter()
+    start(range(n_tab))
+    try:
+        while np.any(frame_of >= 0):
+            live = np.flatnonzero(frame_of >= 0)
+            side = batch.to_play[live]
+            power = np.empty(live.size)
+            angle = np.empty(live.size)
+            for s in (0, 1):
+                idx = np.flatnonzero(side == s)  # positions in live
+                if idx.size == 0:
+                    continue
+                # one act call per player playing these frames (one, unless a
+                # player hands frames to others through frame_player)
+                groups: dict[int, list[int]] = {}
+                for j in idx.tolist():
+                    groups.setdefault(id(deleg[s][live[j]]), []).append(j)
+                for js in groups.values():
+                    js = np.asarray(js, dtype=np.int64)
+                    rows = live[js]
+                    p = deleg[s][int(rows[0])]
+                    obs = enc.obs(getattr(p, "observation", None) or "tuples", batch.pos[rows], batch.motion[rows])
+                    balls = _balls(batch, rows.tolist()) if p.needs_balls else None
+                    rl = [rngs[s][i] for i in rows.tolist()]
+                    if _live_confidence(p):
+                        acts = p.act(obs, balls, rl, conf[s, rows])
+                    else:
+                        acts = p.act(obs, balls, rl)
+                    pw, an = decode_actions(np.asarray(acts, dtype=np.float64), p.action_encoding)
+                    power[js] = pw
+                    angle[js] = an
+            st = batch.step(live, power, angle)
+            side_shots[live, st.player] += 1
+            for s in (0, 1):
+                m = st.player == s
+                if not m.any():
+                    continue
+                rows = live[m]
+                for i, ok in zip(rows.tolist(), (st.reward[m] > 0).tolist()):
+                    if _live_confidence(deleg[s][i]):
+                        conf[s, i] = deleg[s][i].exploration.next_confidence(conf[s, i], ok)
+            done = live[st.over]
+            if done.size:
+                new = []
+                for i in sorted(done.tolist(), key=lambda i: frame_of[i]):
+                    rec = _record(batch, i, int(frame_of[i]), side_shots[i])
+                    records[rec["frame"]] = rec
+                    new.append(rec)
+                    _frame_over_hooks(players, rec)
+                    frame_of[i] = -1
+                    deleg[0][i] = deleg[1][i] = None
+                    rngs[0][i] = rngs[1][i] = None
+                if on_frames is not None:
+                    on_frames(new)
+                if bar is not None:
+                    bar.update(len(new))
+                refill = done[:len(queue)]
+                if refill.size:
+                    start(sorted(refill.tolist()))
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - t0
+    recs = [records[k] for k in sorted(records)]
+    summ = summarise_frames(recs, seed)
+    settings = {"seed": seed, "tables": n_tab, "table": batch.table.name, "max_shots": batch.max_shots,
+                "max_speed": float(max_speed)}
+    return MatchResult(names[0], names[1], recs, summ["wins"], summ["draws"], summ["losses"], summ["score"],
+                       summ["points_a"], summ["points_b"], summ["shots_per_frame"], seconds, settings)
+
+
+def _record(batch: FrameBatch, i: int, k: int, side_shots) -> dict:
+    pa, pb = float(batch.points[i, 0]), float(batch.points[i, 1])
+    return {"frame": k, "breaker": "AB"[breaker_of(k)], "score_a": frame_score(pa, pb), "points": [pa, pb],
+            "shots": int(batch.shots[i]), "shots_a": int(side_shots[0]), "shots_b": int(side_shots[1]),
+            "visits": [int(v) for v in batch.visits[i]], "best_visit": [float(v) for v in batch.best_visit[i]],
+            "reds_left": int(batch.reds_left[i]), "ended": "cleared" if batch.terminated[i] else "shot limit"}
+
+
+def _frame_over_hooks(players, rec: dict) -> None:
+    for s, p in enumerate(players):
+        hook = getattr(p, "frame_over", None)
+        if hook is None:
+            continue
+        score = rec["score_a"] if s == SIDE_A else 1.0 - rec["score_a"]
+        hook({"frame": rec["frame"], "score": score, "points": rec["points"][s], "opponent_points": rec["points"][1 - s],
+              "shots": rec["shots_a"] if s == SIDE_A else rec["shots_b"], "side": "AB"[s]})
