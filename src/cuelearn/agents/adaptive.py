@@ -1,0 +1,172 @@
+"""An opponent that adapts to its opponent: it keeps an Elo estimate of the
+player it faces and plays the ladder rank that should give an even frame.
+
+Given ladder ranks as ``(name, Player, elo)`` triples (``experiments.ladder
+.ladder_ranks`` reads them from a ladder), the adaptive player:
+
+1. starts with the estimate = the Elo of the start rank (``start``: a rank's
+   index in Elo order, weakest 0, or its name; default the middle rank) and
+   plays that rank;
+2. after each frame, updates the estimate by the Elo rule, as if the
+   opponent were a player of that rating who met the rank just played::
+
+       estimate += K * (S - E(estimate - elo_played))
+
+   with S the opponent's score in the frame (1 win, 1/2 draw, 0 loss) and E
+   the logistic expected score (``rating.expected_score``);
+3. plays next the rank whose expected score against the estimate is nearest
+   50 % (the rank of Elo nearest the estimate; the weaker on a tie).
+
+K (``k_factor``, default 64 Elo per frame): larger than a chess federation's
+(10-40, meant for ratings that should move slowly over years) because the
+point here is to find a level within a few frames: a frame won or lost
+against an even opponent moves the estimate 32 Elo, so ranks 100-200 Elo
+apart are crossed after 3-6 one-sided frames, and against a steady opponent
+the estimate then wanders about its level by a few tens of Elo (the price
+of reacting fast). The state (estimate, frames seen, the rank in play, the
+history of frames) is JSON-able: ``state_dict()`` / ``load_state_dict()``.
+
+In a match (``experiments.match.play_match``) the runner asks
+``frame_player(frame)`` who plays each frame as it starts and calls
+``frame_over(result)`` when it ends; with several frames in flight
+(``tables`` > 1) a new frame sees only the frames already finished, so for
+an update after every frame play ``tables=1``. ``act`` (outside the match
+runner) plays the current rank, with its actions re-encoded into this
+player's ``action_encoding`` when the rank's differs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .actions import decode_actions, encode_shots
+from .players import Player
+from .rating import expected_score
+
+__all__ = ["AdaptivePlayer", "DEFAULT_K"]
+
+DEFAULT_K = 64.0  # Elo per frame
+
+
+class AdaptivePlayer(Player):
+    """Plays the ladder rank nearest an Elo estimate of its opponent (module docstring).
+
+    Args:
+        ranks: ``(name, Player, elo)`` triples (any order; kept weakest first).
+        start: the start rank, an index into the ranks weakest first or a
+            rank's name (default: the middle rank, ``len(ranks) // 2``).
+        k_factor: Elo per frame of the rating update (> 0).
+        name: this player's name.
+    """
+
+    def __init__(self, ranks: Sequence[tuple[str, Player, float]], start: int | str | None = None,
+                 k_factor: float = DEFAULT_K, name: str = "adaptive", action_encoding: str = "vector") -> None:
+        ranks = [(str(n), p, float(e)) for n, p, e in ranks]
+        if not ranks:
+            raise ValueError("an adaptive player needs at least one ladder rank")
+        names = [r[0] for r in ranks]
+        if len(set(names)) != len(names):
+            raise ValueError("the ladder ranks' names must be distinct")
+        if any(not math.isfinite(r[2]) for r in ranks):
+            raise ValueError("every ladder rank needs a finite Elo")
+        if not (math.isfinite(k_factor) and k_factor > 0):
+            raise ValueError(f"k_factor must be a number > 0 (Elo per frame), got {k_factor}")
+        self.ranks = sorted(ranks, key=lambda r: r[2])
+        self.k_factor = float(k_factor)
+        self.name = name
+        self.action_encoding = action_encoding
+        self.rank = self._index(len(ranks) // 2 if start is None else start)
+        self.estimate = self.ranks[self.rank][2]
+        self.frames = 0
+        self.history: list[dict] = []
+        self._playing: dict[int, int] = {}  # frame in progress -> the rank playing it
+
+    def _index(self, r) -> int:
+        if isinstance(r, str):
+            names = [x[0] for x in self.ranks]
+            if r not in names:
+                raise ValueError(f"unknown ladder rank {r!r}; ranks: {', '.join(names)}")
+            return names.index(r)
+        if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or not 0 <= int(r) < len(self.ranks):
+            raise ValueError(f"the start rank must be a rank's name or an index in [0, {len(self.ranks)}), got {r!r}")
+        return int(r)
+
+    # ------------------------------------------------------------ choosing
+
+    @property
+    def rank_name(self) -> str:
+        return self.ranks[self.rank][0]
+
+    @property
+    def player(self) -> Player:
+        """The rank in play."""
+        return self.ranks[self.rank][1]
+
+    def choose(self, estimate: float | None = None) -> int:
+        """The rank whose expected score against ``estimate`` (default: the
+        current one) is nearest 50 %."""
+        est = self.estimate if estimate is None else float(estimate)
+        gaps = [abs(expected_score(e - est) - 0.5) for _, _, e in self.ranks]
+        return int(np.argmin(gaps))  # (the first, i.e. weaker, on a tie)
+
+    @property
+    def needs_balls(self) -> bool:  # type: ignore[override]
+        return any(p.needs_balls for _, p, _ in self.ranks)
+
+    # ------------------------------------------------------------ match hooks
+
+    def frame_player(self, frame: int) -> Player:
+        """Who plays frame ``frame`` (the rank in play now)."""
+        self._playing[int(frame)] = self.rank
+        return self.player
+
+    def frame_over(self, result: dict) -> None:
+        """The Elo update after a frame; ``result`` from this player's side
+        (``score``: 1 win, 0.5 draw, 0 loss; ``frame``)."""
+        score = float(result["score"])
+        if score not in (0.0, 0.5, 1.0):
+            raise ValueError(f"a frame's score must be 0, 0.5 or 1, got {score}")
+        r = self._playing.pop(int(result.get("frame", -1)), self.rank)
+        played = self.ranks[r][2]
+        opp = 1.0 - score
+        self.estimate += self.k_factor * (opp - expected_score(self.estimate - played))
+        self.frames += 1
+        self.rank = self.choose()
+        self.history.append({"frame": int(result.get("frame", -1)), "played": self.ranks[r][0], "score": score,
+                             "estimate": self.estimate, "next": self.rank_name})
+
+    # ------------------------------------------------------------ playing
+
+    def act(self, obs, balls, rng):
+        p = self.player
+        acts = p.act(obs, balls if p.needs_balls else None, rng)
+        if p.action_encoding == self.action_encoding:
+            return acts
+        return encode_shots(*decode_actions(acts, p.action_encoding), self.action_encoding)
+
+    # ------------------------------------------------------------ state
+
+    def state_dict(self) -> dict:
+        """JSON-able state: the estimate (Elo), frames seen, the rank in play,
+        the K factor, the ranks (names, Elo) and the history of frames."""
+        return {"estimate": self.estimate, "frames": self.frames, "rank": self.rank_name, "k_factor": self.k_factor,
+                "ranks": [[n, e] for n, _, e in self.ranks], "history": [dict(h) for h in self.history]}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Take back a :meth:`state_dict` (the ranks must be the same names)."""
+        names = [r[0] for r in state.get("ranks", [])]
+        if names != [r[0] for r in self.ranks]:
+            raise ValueError("the saved adaptive state is for other ladder ranks "
+                             f"({', '.join(names)}), not {', '.join(r[0] for r in self.ranks)}")
+        est = float(state["estimate"])
+        if not math.isfinite(est):
+            raise ValueError("the saved adaptive estimate is not a finite Elo")
+        self.estimate = est
+        self.frames = int(state["frames"])
+        self.rank = self._index(state["rank"])
+        self.k_factor = float(state.get("k_factor", self.k_factor))
+        self.history = [dict(h) for h in state.get("history", [])]
+        self._playing = {}

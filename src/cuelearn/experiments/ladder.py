@@ -1,0 +1,392 @@
+"""A measured skill ladder: a round robin of two-player matches and an Elo fit.
+
+``run_ladder(players, DIR, frames_per_pair=N, seed=S)``: every pair (i, j),
+i before j in the list, plays N frames (``match.play_match``: frame k broken
+by i when k is even, by j when odd; the pair's seed is derived from S, i and
+j). Then Elo by ``elo.fit_elo`` (maximum-likelihood Bradley-Terry, draws as
+half points, anchor ``random`` when it plays, else the first player; 95 %
+bootstrap intervals over frames).
+
+Files in DIR
+------------
+* ``ladder-args.json``: the arguments that decide the results (player
+  names, frames_per_pair, seed, table, max_shots, max_speed). Written first;
+  a later run in DIR with other arguments is refused with one sentence
+  (ValueError), so results of two ladders are never mixed. ``tables`` and
+  ``workers`` are not among them: they change no result.
+* ``results.jsonl``: one JSON line per finished frame (``a``, ``b``,
+  ``pair`` [i, j], then the match record: ``frame``, ``score_a``,
+  ``points``, ``shots``, ...), appended as frames finish, each batch of
+  lines written with one write, then flushed and fsynced. A kill can at
+  worst leave a last line without its newline: a run reads only whole
+  lines, cuts such a tail off and plays what is missing. As a frame's result
+  depends only on the pair's seed and the frame index (``match``), a ladder
+  killed and run again with the same arguments ends with exactly the table
+  of an uninterrupted run.
+* ``ladder.json`` (written atomically at the end): ``players`` (highest Elo
+  first) ``[{"spec", "elo", "ci95": [lo, hi], "frames", "score"}, ...]``,
+  ``pairs`` (wins/draws/losses, score, mean points and shots per frame of
+  each pair), ``anchor``, ``method``, ``args``.
+* ``ladder.png``: Elo with its 95 % interval per player.
+
+Players: ``(name, Player)`` pairs, or spec strings built by ``load(spec) ->
+Player`` (e.g. the CLI's player loader; with ``workers > 1`` each worker
+process builds its own from the specs, so ``load`` must be picklable: a
+module-level function). A ladder needs fixed players: one that keeps state
+from frame to frame (``frame_over`` / ``frame_player`` hooks, the adaptive
+opponent) is refused.
+
+``workers``: 1 (default) plays the pairs one after another in this process;
+more spreads chunks of frames over that many processes (``spawn`` start, one
+numba thread each). The results are identical either way.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..agents.checkpoint import atomic_write_json
+from ..agents.players import Player
+from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
+from .elo import DEFAULT_PRIOR_DRAWS, N_BOOT, fit_elo
+from .match import MAX_SEED, play_match, summarise_frames
+
+__all__ = ["run_ladder", "pair_seed", "read_results", "ladder_ranks", "plot_ladder", "ARGS_FILE", "RESULTS_FILE",
+           "LADDER_FILE", "PLOT_FILE"]
+
+ARGS_FILE = "ladder-args.json"
+RESULTS_FILE = "results.jsonl"
+LADDER_FILE = "ladder.json"
+PLOT_FILE = "ladder.png"
+FORMAT = 1
+
+
+def pair_seed(seed: int, i: int, j: int) -> int:
+    """The match seed of pair (i, j) of a ladder seeded ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(i), int(j)]).generate_state(1, dtype=np.uint64)[0] % MAX_SEED)
+
+
+def _resolve_players(players, load) -> tuple[list[str], list[Player | None]]:
+    names, objs = [], []
+    for p in players:
+        if isinstance(p, str):
+            if load is None:
+                raise ValueError(f"player {p!r} is given by its spec but no load(spec) callable was passed")
+            names.append(p)
+            objs.append(None)
+        elif isinstance(p, (tuple, list)) and len(p) == 2 and isinstance(p[0], str):
+            names.append(p[0])
+            objs.append(p[1])
+        else:
+            raise ValueError(f"a ladder player must be a spec string or a (name, Player) pair, got {p!r}")
+    if len(names) < 2:
+        raise ValueError(f"a ladder needs at least 2 players, got {len(names)}")
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise ValueError(f"player {dup!r} appears twice in the ladder")
+    return names, objs
+
+
+def _check_fixed(name: str, p) -> None:
+    if not callable(getattr(p, "act", None)):
+        raise ValueError(f"ladder player {name!r} is not a player (it has no act method)")
+    if getattr(p, "frame_over", None) is not None or getattr(p, "frame_player", None) is not None:
+        raise ValueError(f"ladder player {name!r} changes from frame to frame (an adaptive player); "
+                         "a ladder needs fixed players")
+
+
+def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[dict]:
+    """The whole lines of a ``results.jsonl`` (a last line without its newline,
+    left by a kill, is not trusted; ``repair`` cuts it off the file).
+
+    Raises:
+        ValueError: a whole line that is not a JSON object.
+    """
+    p = Path(path)
+    if not p.exists():
+        return []
+    data = p.read_bytes()
+    end = data.rfind(b"\n") + 1
+    if repair and end < len(data):
+        os.truncate(p, end)
+    out = []
+    for n, line in enumerate(data[:end].splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            raise ValueError(f"line {n} of {p} is not a JSON frame record; the results file is damaged") from None
+        if not isinstance(rec, dict):
+            raise ValueError(f"line {n} of {p} is not a JSON frame record; the results file is damaged")
+        out.append(rec)
+    return out
+
+
+class _Log:
+    """Appends batches of frame records to results.jsonl (one write, flush, fsync each)."""
+
+    def __init__(self, path: Path, names: list[str], pair: tuple[int, int] | None = None, bar=None):
+        self.fh = open(path, "ab")
+        self.names = names
+        self.pair = pair
+        self.bar = bar
+
+    def write(self, records: list[dict], pair: tuple[int, int] | None = None) -> None:
+        i, j = pair or self.pair
+        lines = [json.dumps({"a": self.names[i], "b": self.names[j], "pair": [i, j], **r}, sort_keys=True)
+                 for r in records]
+        if not lines:
+            return
+        self.fh.write(("\n".join(lines) + "\n").encode("utf-8"))
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+        if self.bar is not None:
+            self.bar.update(len(lines))
+
+    def close(self) -> None:
+        self.fh.close()
+
+
+# ---------------------------------------------------------------- workers
+
+_WORKER: dict = {}
+
+
+def _worker_init(names, objs, load, match_kw) -> None:
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # pragma: no cover - numba is a dependency
+        pass
+    _WORKER.update(names=names, objs=list(objs), load=load, kw=match_kw)
+
+
+def _worker_player(k: int):
+    objs = _WORKER["objs"]
+    if objs[k] is None:
+        objs[k] = _WORKER["load"](_WORKER["names"][k])
+        _check_fixed(_WORKER["names"][k], objs[k])
+    return objs[k]
+
+
+def _worker_task(task) -> tuple[tuple[int, int], list[dict]]:
+    (i, j), seed, frames = task
+    res = play_match(_worker_player(i), _worker_player(j), frames=frames, seed=seed,
+                     name_a=_WORKER["names"][i], name_b=_WORKER["names"][j], **_WORKER["kw"])
+    return (i, j), res.records
+
+
+# ---------------------------------------------------------------- the ladder
+
+
+def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pair: int = 200, seed: int = 0,
+               load: Callable[[str], Player] | None = None, workers: int = 1, tables: int = 16,
+               table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
+               anchor: str | None = None, prior_draws: float = DEFAULT_PRIOR_DRAWS, n_boot: int = N_BOOT,
+               plot: bool = True, progress: bool = False) -> dict:
+    """Play the round robin into ``directory`` (resuming what is there) and
+    write the ladder (module docstring). Returns the content of ladder.json.
+
+    Args:
+        players: spec strings (with ``load``) or ``(name, Player)`` pairs.
+        frames_per_pair: frames each pair plays (breaker alternating).
+        seed: the ladder's seed (int >= 0).
+        load: ``load(spec) -> Player`` for players given as specs.
+        workers: processes playing pairs (1: in this process).
+        tables: frames played side by side in each match.
+        table, max_shots, max_speed: the game's.
+        anchor, prior_draws, n_boot: the Elo fit's (``elo.fit_elo``).
+        plot: write ladder.png.
+        progress: a tqdm bar over the frames still to play.
+
+    Raises:
+        ValueError: fewer than 2 players, frames_per_pair < 1, workers < 1,
+        a bad seed, a player that changes between frames, or a directory
+        holding results of other arguments.
+    """
+    names, objs = _resolve_players(players, load)
+    if isinstance(frames_per_pair, bool) or int(frames_per_pair) < 1:
+        raise ValueError(f"frames_per_pair must be >= 1, got {frames_per_pair}")
+    if int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if int(tables) < 1:
+        raise ValueError(f"tables must be >= 1, got {tables}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < MAX_SEED:
+        raise ValueError(f"seed must be an int in [0, 2^63), got {seed!r}")
+    if anchor is not None and anchor not in names:
+        raise ValueError(f"the anchor {anchor!r} is not one of the ladder's players")
+    F = int(frames_per_pair)
+    d = Path(directory)
+    args = {"format": FORMAT, "players": names, "frames_per_pair": F, "seed": int(seed), "table": str(table),
+            "max_shots": int(max_shots), "max_speed": float(max_speed)}
+    _claim(d, args)
+    if int(workers) == 1:  # (with workers, each worker builds its own)
+        for k, p in enumerate(objs):
+            if p is None:
+                objs[k] = load(names[k])
+    for n, p in zip(names, objs):
+        if p is not None:
+            _check_fixed(n, p)
+
+    results_path = d / RESULTS_FILE
+    done = _done_frames(read_results(results_path, repair=True), names, F)
+    K = len(names)
+    todo = []  # (pair, seed, missing frames)
+    for i in range(K):
+        for j in range(i + 1, K):
+            missing = [k for k in range(F) if k not in done[(i, j)]]
+            if missing:
+                todo.append(((i, j), pair_seed(seed, i, j), missing))
+    match_kw = {"tables": int(tables), "table": table, "max_shots": int(max_shots), "max_speed": float(max_speed)}
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=sum(len(t[2]) for t in todo), unit="frame", desc="ladder", dynamic_ncols=True)
+    log = _Log(results_path, names, bar=bar)
+    try:
+        if int(workers) == 1:
+            for (i, j), s, missing in todo:
+                play_match(objs[i], objs[j], frames=missing, seed=s, name_a=names[i], name_b=names[j],
+                           on_frames=lambda recs, pair=(i, j): log.write(recs, pair), **match_kw)
+        elif todo:
+            _run_workers(todo, names, objs, load, match_kw, int(workers), log)
+    finally:
+        log.close()
+        if bar is not None:
+            bar.close()
+
+    records = read_results(results_path)
+    done = _done_frames(records, names, F)
+    missing = [(i, j) for (i, j), ks in done.items() if len(ks) != F]
+    if missing:  # pragma: no cover - a bug, not a user error
+        raise RuntimeError(f"pair {missing[0]} is missing frames after the run")
+    return _write_ladder(d, names, args, done, anchor, prior_draws, n_boot, int(seed), plot)
+
+
+def _claim(d: Path, args: dict) -> None:
+    """Write the arguments to DIR, or check them against those already there."""
+    d.mkdir(parents=True, exist_ok=True)
+    ap = d / ARGS_FILE
+    if ap.exists():
+        try:
+            old = json.loads(ap.read_text())
+        except ValueError:
+            raise ValueError(f"{ap} is not readable JSON; use another folder") from None
+        if old != args:
+            diff = next((k for k in args if old.get(k) != args[k]), None) or next(k for k in old if k not in args)
+            raise ValueError(f"{d} holds a ladder with other arguments ({diff}: {old.get(diff)!r} there, "
+                             f"{args.get(diff)!r} here); run it with the same arguments or use another folder")
+    else:
+        if (d / RESULTS_FILE).exists():
+            raise ValueError(f"{d} holds {RESULTS_FILE} but no {ARGS_FILE}, so its results cannot be checked; "
+                             "use another folder")
+        atomic_write_json(ap, args)
+
+
+def _done_frames(records: list[dict], names: list[str], F: int) -> dict[tuple[int, int], dict[int, dict]]:
+    K = len(names)
+    done = {(i, j): {} for i in range(K) for j in range(i + 1, K)}
+    for r in records:
+        try:
+            i, j = (int(x) for x in r["pair"])
+            k = int(r["frame"])
+            ok = (i, j) in done and r["a"] == names[i] and r["b"] == names[j] and 0 <= k < F
+        except (KeyError, TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"{RESULTS_FILE} holds a record that is not a frame of this ladder: {r!r}")
+        prev = done[(i, j)].get(k)
+        if prev is not None and prev != r:
+            raise ValueError(f"{RESULTS_FILE} holds two different results for frame {k} of {names[i]} v {names[j]}")
+        done[(i, j)][k] = r
+    return done
+
+
+def _run_workers(todo, names, objs, load, match_kw, workers: int, log: _Log) -> None:
+    import multiprocessing as mp
+
+    chunk = max(1, 2 * int(match_kw["tables"]))
+    tasks = [(pair, s, missing[c:c + chunk]) for pair, s, missing in todo for c in range(0, len(missing), chunk)]
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(min(workers, len(tasks)), initializer=_worker_init, initargs=(names, objs, load, match_kw)) as pool:
+        for pair, recs in pool.imap_unordered(_worker_task, tasks):
+            log.write(recs, pair)
+
+
+def _write_ladder(d: Path, names, args, done, anchor, prior_draws, n_boot, seed, plot) -> dict:
+    games = []
+    pair_rows = []
+    for (i, j), ks in sorted(done.items()):
+        recs = [ks[k] for k in sorted(ks)]
+        games.extend((names[i], names[j], r["score_a"]) for r in recs)
+        summ = summarise_frames(recs, seed)
+        pair_rows.append({"a": names[i], "b": names[j], "frames": len(recs), "wins": summ["wins"],
+                          "draws": summ["draws"], "losses": summ["losses"], "score": summ["score"],
+                          "points_a": summ["points_a"], "points_b": summ["points_b"],
+                          "shots_per_frame": summ["shots_per_frame"],
+                          "cleared": sum(r["ended"] == "cleared" for r in recs)})
+    fit = fit_elo(games, names, anchor=anchor, prior_draws=prior_draws, n_boot=n_boot, seed=seed)
+    out = fit.to_json()
+    out["players"].sort(key=lambda p: -p["elo"])
+    out["pairs"] = pair_rows
+    out["args"] = args
+    out["frames"] = len(games)
+    atomic_write_json(d / LADDER_FILE, out)
+    if plot:
+        plot_ladder(out, d / PLOT_FILE)
+    return out
+
+
+def plot_ladder(ladder: dict, path: str | os.PathLike) -> None:
+    """Elo of each player with its 95 % interval (ladder.json's content) -> PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    ps = sorted(ladder["players"], key=lambda p: p["elo"])
+    y = np.arange(len(ps))
+    elo = np.array([p["elo"] for p in ps])
+    lo = np.array([p["ci95"][0] for p in ps])
+    hi = np.array([p["ci95"][1] for p in ps])
+    fig, ax = plt.subplots(figsize=(7, 1.2 + 0.45 * len(ps)))
+    ax.errorbar(elo, y, xerr=[np.maximum(elo - lo, 0), np.maximum(hi - elo, 0)], fmt="o", capsize=4, color="C0")
+    ax.set_yticks(y, [p["spec"] for p in ps])
+    ax.axvline(0.0, color="0.7", lw=0.8, zorder=0)
+    ax.set_xlabel(f"Elo (anchor {ladder.get('anchor')} = 0), 95% bootstrap interval")
+    frames = ladder.get("args", {}).get("frames_per_pair")
+    ax.set_title(f"skill ladder: round robin, {frames} frames per pair" if frames else "skill ladder")
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, p)
+
+
+def ladder_ranks(ladder: dict | str | os.PathLike, load: Callable[[str], Player]) -> list[tuple[str, Player, float]]:
+    """The ladder's players as (name, Player, Elo) triples, weakest first (what
+    ``agents.adaptive.AdaptivePlayer`` takes); ``ladder``: ladder.json's content
+    or its path (a folder: its ladder.json)."""
+    if not isinstance(ladder, dict):
+        p = Path(ladder)
+        if p.is_dir():
+            p = p / LADDER_FILE
+        ladder = json.loads(p.read_text())
+    ps = sorted(ladder["players"], key=lambda q: q["elo"])
+    out = []
+    for q in ps:
+        if not math.isfinite(q["elo"]):
+            raise ValueError(f"player {q['spec']!r} has no finite Elo in the ladder")
+        out.append((q["spec"], load(q["spec"]), float(q["elo"])))
+    return out
