@@ -31,7 +31,10 @@ keeps a confidence per frame, starting from its own and following its rule
 after each of its shots, as ``evaluate`` does per game. A player is read
 through ``action_encoding`` (how its actions decode), ``needs_balls`` and an
 optional ``observation`` attribute (the observation encoding it reads;
-"tuples" when absent).
+"tuples" when absent). A network player is asked one row at a time: a
+batched matrix product rounds a row's outputs differently with the batch
+size (by up to 6e-8 in float32, measured), which the physics amplifies into
+a different frame; a player can declare ``batch_invariant = True/False``.
 
 Optional hooks on a player, looked up by name:
 
@@ -181,6 +184,21 @@ def _live_confidence(p) -> bool:
     return isinstance(p, NetworkPlayer) and p.exploration.explore > 0
 
 
+def _batch_invariant(p) -> bool:
+    """Does a row's action not depend on the other rows of the batch? A
+    network's batched matrix products round a row's outputs differently with
+    the batch size (float32: up to 6e-8 measured), and the physics turns that
+    into another frame; so a network player is asked one row at a time. A
+    player may say so itself with a ``batch_invariant`` attribute."""
+    return bool(getattr(p, "batch_invariant", not isinstance(p, NetworkPlayer)))
+
+
+def _act(p, obs, balls, rngs, confidence):
+    if confidence is None:
+        return p.act(obs, balls, rngs)
+    return p.act(obs, balls, rngs, confidence)
+
+
 def play_match(player_a: Player, player_b: Player, frames=64, seed: int = 0, *, tables: int = 16,
                table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
                name_a: str | None = None, name_b: str | None = None,
@@ -276,10 +294,13 @@ def play_match(player_a: Player, player_b: Player, frames=64, seed: int = 0, *, 
                     obs = enc.obs(getattr(p, "observation", None) or "tuples", batch.pos[rows], batch.motion[rows])
                     balls = _balls(batch, rows.tolist()) if p.needs_balls else None
                     rl = [rngs[s][i] for i in rows.tolist()]
-                    if _live_confidence(p):
-                        acts = p.act(obs, balls, rl, conf[s, rows])
-                    else:
-                        acts = p.act(obs, balls, rl)
+                    c = conf[s, rows] if _live_confidence(p) else None
+                    if _batch_invariant(p):
+                        acts = _act(p, obs, balls, rl, c)
+                    else:  # one row at a time: what a batch of one plays
+                        acts = np.concatenate([
+                            _act(p, obs[q:q + 1], None if balls is None else balls[q:q + 1], rl[q:q + 1],
+                                 None if c is None else c[q:q + 1]) for q in range(rows.size)])
                     pw, an = decode_actions(np.asarray(acts, dtype=np.float64), p.action_encoding)
                     power[js] = pw
                     angle[js] = an

@@ -6,9 +6,12 @@
 >>> outcome.first_hit
 'r1'
 
+Two-player frames (visits, totals, winner): ``cuelearn.game.frame``.
+
 See ``docs/game.md`` for the rules and the layout file format.
 """
 
+from .frame import Frame, FrameBatch, FrameShot, FrameStep, breaker_of, frame_score, visit_continues
 from .game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED, GameOver, PoolGame, TurnOutcome, turn_end
 from .layout import (BALL_IDS, N_REDS, RED_IDS, WHITE, Layout, LayoutError, check_layout, layout_from_spec,
                      load_layout, nearest_free_spot, parse_layout, rack_layout, random_layout)
@@ -19,4 +22,5 @@ __all__ = [
     "BALL_IDS", "RED_IDS", "WHITE", "N_REDS", "Layout", "LayoutError", "check_layout", "layout_from_spec",
     "load_layout", "parse_layout", "rack_layout", "random_layout", "nearest_free_spot",
     "RED_POTTED", "RED_HIT", "WHITE_POTTED", "score_turn", "settle", "ScoredShots", "score_and_settle",
+    "Frame", "FrameBatch", "FrameShot", "FrameStep", "visit_continues", "frame_score", "breaker_of",
 ]

@@ -222,9 +222,11 @@ class FrameBatch:
         for i, br in zip(rows.tolist(), breakers.tolist()):
             self.set_table(i, s, br)
 
-    def set_table(self, i: int, state: BallState, to_play: int, shots: int = 0, points=(0.0, 0.0)) -> None:
+    def set_table(self, i: int, state: BallState, to_play: int, shots: int = 0, points=(0.0, 0.0),
+                  white_start=None) -> None:
         """Table ``i`` from a position (``Frame.resume``'s arguments), e.g. one
-        set up by hand; the white goes back to the layout's white spot."""
+        set up by hand; a potted white goes back to ``white_start`` (x, y) m,
+        by default the layout's white spot."""
         if state.ids != BALL_IDS:
             raise ValueError("the state is not one of this game (ball ids differ)")
         if to_play not in (PLAYER_A, PLAYER_B):
@@ -234,6 +236,7 @@ class FrameBatch:
         self.spin[i] = state.spin
         self.motion[i] = state.motion
         self.pocket[i] = state.pocket
+        self.white_start[i] = self.game.white_start if white_start is None else white_start
         self.to_play[i] = to_play
         self.points[i] = points
         self.shots[i] = shots
