@@ -153,6 +153,7 @@ def test_batch_keeps_visits_and_best_visit():
     assert list(batch.visits[0]) == [0, 1] and batch.visit_points[0] == 10.0
     batch.step([0], [0.1], [-math.pi / 2])  # B plays into the head cushion and misses: A's visit
     assert list(batch.visits[0]) == [1, 1] and batch.to_play[0] == 0 and list(batch.best_visit[0]) == [0.0, 10.0]
+    assert batch.visit_points[0] == 0.0  # A's visit starts from nothing
 
 
 def test_rack_and_breaker():

@@ -327,10 +327,10 @@ def test_read_results_trusts_whole_lines_only(tmp_path):
 
 
 def _ranks():
-    # Elo measured by a ladder of these players (docs/players.md, "ladder"):
+    # Elo measured by a ladder of these players (docs/ladder.md, 400 frames a pair):
     # expert:30 beats random ~89 % and expert:300 ~71 %.
-    return [("random", RandomPlayer(), 0.0), ("expert:300", ExpertPlayer(rank=300.0), 145.0),
-            ("expert:30", ExpertPlayer(rank=30.0), 360.0)]
+    return [("random", RandomPlayer(), 0.0), ("expert:300", ExpertPlayer(rank=300.0), 151.0),
+            ("expert:30", ExpertPlayer(rank=30.0), 355.0)]
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -352,11 +352,11 @@ def test_adaptive_moves_up_against_a_strong_player(seed):
 
 def test_adaptive_rule_and_state():
     ad = AdaptivePlayer(_ranks(), k_factor=40.0)
-    assert ad.rank_name == "expert:300" and ad.estimate == 145.0  # the middle rank by default
+    assert ad.rank_name == "expert:300" and ad.estimate == 151.0  # the middle rank by default
     assert ad.frame_player(0) is ad.ranks[1][1]
     ad.frame_over({"frame": 0, "score": 0.0})  # the opponent won against expert:300
-    assert ad.estimate == pytest.approx(145.0 + 40.0 * (1.0 - 0.5))
-    assert ad.choose(300.0) == 2 and ad.choose(60.0) == 0 and ad.choose(72.5) == 0  # a tie goes to the weaker
+    assert ad.estimate == pytest.approx(151.0 + 40.0 * (1.0 - 0.5)) and ad.frames == 1
+    assert ad.choose(300.0) == 2 and ad.choose(70.0) == 0 and ad.choose(80.0) == 1 and ad.choose(-500.0) == 0
     state = json.loads(json.dumps(ad.state_dict()))
     other = AdaptivePlayer(_ranks())
     other.load_state_dict(state)
