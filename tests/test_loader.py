@@ -80,10 +80,14 @@ def test_a_network_in_play_keeps_one_confidence_per_table(tmp_path):
     obs = np.zeros((3, 75), np.float32)
     rng = np.random.default_rng(0)
     acts = net.act(obs, None, rng, tables=[0, 1, 2])
-    net.observe(Transition(obs, acts, np.array([10.0, -8.0, 0.5]), tables=np.array([0, 1, 2]),
-                           done=np.array([False, False, True])))
+    net.observe(Transition(obs, acts, np.array([10.0, -8.0, 0.5]), tables=np.array([0, 1, 2])))
     step = net.exploration.step
+    np.testing.assert_allclose(net._table_confidence, [0.5 + 0.8 * step, 0.5 - 0.2 * step, 0.5 + 0.8 * step])
+    net.reset([2])  # a new game on table 2
     np.testing.assert_allclose(net._table_confidence, [0.5 + 0.8 * step, 0.5 - 0.2 * step, 0.5])
+    net.reset()
+    net.act(obs[:1], None, rng, tables=[1])
+    np.testing.assert_allclose(net._table_confidence, [0.5, 0.5])
 
 
 # ----------------------------------------------------------------- per-table generators

@@ -14,9 +14,9 @@ the expert), all built from one ``config.NetworkPlayerConfig``.
   confidence update), exactly as if they had been played one after another
   on one table.
 * Playing (evaluation, matches, nodes): each table keeps its own confidence,
-  starting from the one training reached and following the same rule, reset
-  when the table's game ends; ``greedy`` plays the output with the rank's
-  spread only.
+  starting from the one training reached and following the same rule, and
+  starting again there when ``reset`` says a new game begins; ``greedy``
+  plays the output with the rank's spread only.
 
 Weights files carry the player's config (``player``), the confidence reached
 and the shots trained, so a weights file alone rebuilds the player.
@@ -40,6 +40,8 @@ __all__ = ["NetworkPlayer"]
 
 class NetworkPlayer(Player):
     """See the module docstring. ``learner`` is a ``network.Learner`` whose sizes fit ``config``."""
+
+    batch_invariant = False
 
     def __init__(self, config: NetworkPlayerConfig, learner, *, learning: bool = False, confidence: float = 0.0,
                  rank: float | None = None, greedy: bool = False, seed: int | None = None,
@@ -113,7 +115,8 @@ class NetworkPlayer(Player):
         save_weights(Path(path), self.learner, self.weights_info())
 
     # ------------------------------------------------------------ playing
-    def _confidences(self, tables, n: int) -> np.ndarray:
+    def _table_rows(self, tables, n: int) -> np.ndarray:
+        """The table slots of n rows (default 0..n-1), with a confidence kept for each."""
         t = np.arange(n) if tables is None else np.asarray(tables, dtype=np.int64)
         if t.size and t.max() >= self._table_confidence.size:
             grown = np.full(int(t.max()) + 1, self._start_confidence)
@@ -126,7 +129,7 @@ class NetworkPlayer(Player):
         mp, ma = decode_actions(means, self.action)
         confidence = None  # the player's one confidence (learning; greedy play ignores it)
         if not self.learning and not self.greedy:
-            rows = self._confidences(tables, mp.shape[0])
+            rows = self._table_rows(tables, mp.shape[0])
             confidence = self._table_confidence[rows]
         p, a = self.exploration.sample(mp, ma, rng, confidence)
         self.last = {"mean_power": mp, "mean_angle": ma, "power": p, "angle": a}
@@ -144,12 +147,17 @@ class NetworkPlayer(Player):
             self.shots += rewards.shape[0]
             return out
         if not self.greedy:
-            rows = self._confidences(t.tables, rewards.shape[0])
-            c = self.exploration.next_confidence(self._table_confidence[rows], rewards > 0)
-            if t.done is not None:
-                c = np.where(np.asarray(t.done, dtype=bool), self._start_confidence, c)
-            self._table_confidence[rows] = c
+            rows = self._table_rows(t.tables, rewards.shape[0])
+            self._table_confidence[rows] = self.exploration.next_confidence(self._table_confidence[rows],
+                                                                            rewards > 0)
         return None
+
+    def reset(self, tables=None) -> None:
+        if tables is None:
+            self._table_confidence = np.zeros(0)
+        elif len(tables):
+            rows = self._table_rows(tables, len(tables))
+            self._table_confidence[rows] = self._start_confidence
 
     # ------------------------------------------------------------ state
     def state_dict(self) -> tuple[dict[str, np.ndarray], dict]:

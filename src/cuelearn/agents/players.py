@@ -16,8 +16,10 @@ Every player answers, for a batch of B tables::
 After the shots are played, ``player.observe(Transition(...))`` hands it
 the outcome: a learning player learns from it (``learning`` is True) and
 returns one ``Update`` per row; a playing player may update what it keeps
-per table. ``act`` may leave per-row extras in ``player.last`` (a dict of
-(B,) arrays, e.g. the network's mean shot) for logs.
+per table. ``player.reset(tables)`` says a new game starts on those tables
+(all, when None): what it kept for them is forgotten. ``act`` may leave
+per-row extras in ``player.last`` (a dict of (B,) arrays, e.g. the
+network's mean shot) for logs.
 
 Players are built from spec strings by ``loader.load_player``.
 """
@@ -43,14 +45,13 @@ __all__ = ["Player", "Transition", "Update", "RandomPlayer", "ExpertPlayer"]
 class Transition:
     """What B shots did: the observations they were played from, their
     actions, rewards (turn scores), the balls before them (when the player
-    needs balls), the table slots, and which tables' games ended with them."""
+    needs balls) and the table slots (default 0..B-1)."""
 
     obs: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
     balls: Sequence[Balls] | None = None
     tables: np.ndarray | None = None
-    done: np.ndarray | None = None
 
 
 class Player:
@@ -64,6 +65,9 @@ class Player:
     rank: float = 0.0
     needs_balls: bool = False
     learning: bool = False
+    # a row's action depends on that row alone (not on the batch it came in): False for
+    # networks, whose batched float32 products round a row differently with the batch size
+    batch_invariant: bool = True
     last: dict[str, np.ndarray] | None = None
 
     def act(self, obs: np.ndarray, balls: Sequence[Balls] | None, rng, tables=None) -> np.ndarray:
@@ -72,6 +76,9 @@ class Player:
     def observe(self, transition: Transition) -> list[Update] | None:
         """The outcome of the last shots; learning players learn from it."""
         return None
+
+    def reset(self, tables=None) -> None:
+        """New games start on ``tables`` (all when None): forget what was kept for them."""
 
     def describe(self) -> dict[str, Any]:
         """What a report or a node says about the player (JSON-able)."""

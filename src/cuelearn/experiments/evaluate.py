@@ -104,6 +104,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                 "white": np.zeros(games, dtype=np.int64), "no_hit": np.zeros(games, dtype=np.int64),
                 "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool)}
     obs, _ = env.reset(seed=[eval_seed(seed, g) for g in range(n_tab)])
+    player.reset()
     game_of = np.arange(n_tab)  # game played on each table; -1: idle
     next_game = n_tab
     t0 = time.perf_counter()
@@ -119,7 +120,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
             actions = player.act(obs, balls, rng)
             next_obs, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
             done = np.asarray(terms) | np.asarray(truncs)
-            player.observe(Transition(obs, actions, rewards, balls, done=done))
+            player.observe(Transition(obs, actions, rewards, balls))
             obs = next_obs
             reset_mask = np.zeros(n_tab, dtype=bool)
             new_seeds = [None] * n_tab
@@ -142,6 +143,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                         next_game += 1
                     else:
                         game_of[i] = -1
+            player.reset(np.flatnonzero(done))
             if reset_mask.any():
                 obs, _ = env.reset(seed=new_seeds, options={"reset_mask": reset_mask})
     finally:

@@ -360,6 +360,7 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
     from .common import eval_seed
 
     player = load_player(str(run))
+    player.reset()
     game = PoolGame(player.table, layout=random_layout(eval_seed(seed, 999_999)), max_shots=shots,
                     max_speed=player.max_speed)
     enc = ObservationEncoding(player.observation, game.table)
@@ -371,7 +372,7 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
         act = player.act(obs, balls, rng)
         p, a = decode_actions(act, player.action)
         o = game.play(float(p[0]), float(a[0]), record=True)
-        player.observe(Transition(obs, act, np.array([o.reward]), balls, done=np.array([o.game_over])))
+        player.observe(Transition(obs, act, np.array([o.reward]), balls))
         outcomes.append(o)
     n = animate_game(outcomes, path, width=320, fps=12, speed=2.0, hold=0.3)
     return n, float(game.total)

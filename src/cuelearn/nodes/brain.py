@@ -49,6 +49,9 @@ class Brain:
     def act(self, balls_messages: Sequence[Mapping[str, Any]], table_ids: Sequence[str]) -> list[Decision]:
         raise NotImplementedError
 
+    def new_game(self, table_id: str) -> None:
+        """A new game starts on ``table_id``."""
+
     def learn(self, decision: Decision, reply: Mapping[str, Any], game: Any = None) -> None:
         """Every shot reply, with the ``GameRecord`` of its game."""
 
@@ -104,13 +107,19 @@ class PlayerBrain(Brain):
         return d
 
     # ------------------------------------------------------------ playing
+    def _slot(self, table_id: str) -> int:
+        return self._slots.setdefault(table_id, len(self._slots))
+
+    def new_game(self, table_id: str) -> None:
+        self.player.reset([self._slot(table_id)])
+
     def act(self, balls_messages, table_ids):
         from cuelearn.encodings import balls_from_arrays, decode_actions
 
         pos, motion = _arrays(balls_messages)
         obs = self.encoding.encode_batch(pos, motion)
         balls = balls_from_arrays(pos, motion, self.table) if self.player.needs_balls else None
-        slots = np.array([self._slots.setdefault(t, len(self._slots)) for t in table_ids], dtype=np.int64)
+        slots = np.array([self._slot(t) for t in table_ids], dtype=np.int64)
         actions = self.player.act(obs, balls, self.rng, slots)
         power, angle = decode_actions(actions, self.player.action)  # the shot the action encodes, as the env reads it
         last = self.player.last or {}
@@ -125,8 +134,7 @@ class PlayerBrain(Brain):
         obs, action, balls, slot, last = decision.context
         reward = float(reply["reward"])
         updates = self.player.observe(Transition(obs[None], action[None], np.array([reward]),
-                                                 None if balls is None else [balls], np.array([slot]),
-                                                 np.array([bool(reply["game_over"])])))
+                                                 None if balls is None else [balls], np.array([slot])))
         if not self.learning:
             return
         if self.run is not None:

@@ -297,6 +297,7 @@ class PlayerNode:
             tab.waiting_since = None
         tab.backoff = BACKOFF_START
         if kind == C.RESET:
+            self.brain.new_game(tab.table_id)
             tab.balls = msg
             tab.seq = msg["seq"]
             self._game_no += 1
