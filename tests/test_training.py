@@ -23,20 +23,21 @@ from cuelearn.experiments.evaluate import evaluate_player  # noqa: E402
 from cuelearn.experiments.report import read_csv  # noqa: E402
 from cuelearn.experiments.train import TrainConfig, Trainer  # noqa: E402
 
-# A CI-sized run: the demo's configuration (negative reinforcement, tuples in,
-# vector out, 75-150-100-20-3) for 5,000 shots on 16 tables, about 5 s here.
+# A CI-sized run of the paper's configuration (negative reinforcement, tuples
+# in, vector out, 75-150-100-20-3) for 5,000 shots on 16 tables. Whether it
+# learns to spare the white in that many shots depends on the run's seed:
+# re-measured after the seeding change (layout streams by purpose), evaluated
+# on 48 held-out games at evaluation seed 0, its white-potted rate was 19.7%,
+# 24.9%, 3.4% and 15.4% for training seeds 0-3, against random's 22.6%
+# [21.2, 23.9] (`bench/bench_paper_seeds.py`). So neither claim below holds for the
+# paper's configuration alone at this length; both stay strict xfails, so a
+# change that makes them hold shows up. The cuelearn preset's tests below
+# are the behavioural tests that must pass.
 CI_SHOTS = 5000
 # Evaluation sample. Per-shot rates are ratios over whole games, so their
-# uncertainty is set by the number of games G. Measured here, the per-game
-# white-potted rate has a standard deviation of 4 points for both players
-# (random: ~109 shots a game; trained: 300), so the standard error of the
-# difference is about sqrt(4^2 + 4^2) / sqrt(G) = 5.7 / sqrt(G) points: 0.8 at
-# G = 48. The margin (8 points) sits ~10 standard errors below the measured
-# difference (16.5 points: 4.9% vs 21.4%), and the test also asks the two 95%
-# bootstrap intervals to be disjoint. For the reward (per-game SD of the
-# reward per shot: 0.34 trained, 0.66 random) the same G gives a standard
-# error of ~0.11 for the difference: a 0.1 margin needs the true difference
-# near 0.3 to pass reliably.
+# uncertainty is set by the number of games G; the per-game white-potted
+# rate has a standard deviation of about 4 points, so the standard error of
+# a difference is about 5.7 / sqrt(G) points: 0.8 at G = 48.
 EVAL_GAMES = 48
 WHITE_MARGIN = 0.08   # trained white-potted rate at least 8 points below random's
 REWARD_MARGIN = 0.10  # trained reward per shot at least 0.1 above random's
@@ -52,19 +53,22 @@ def ci_run(tmp_path_factory):
     return out, meta, trained, random_
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "the paper's configuration alone does not reliably pot the white less than the random player after 5,000 shots: "
+    "19.7%, 24.9%, 3.4%, 15.4% for training seeds 0-3 against random's 22.6% (48 held-out games); see the comment "
+    "above and docs/players.md"))
 def test_short_run_pots_the_white_less_than_the_random_player(ci_run):
     _, _, trained, random_ = ci_run
+    assert trained.settings["layouts"] == "random" and trained.shots > 5000 and random_.shots > 3000
     t, r = trained.metrics["white_potted_rate"], random_.metrics["white_potted_rate"]
     assert t["mean"] <= r["mean"] - WHITE_MARGIN, (t, r)
     assert t["ci95"][1] < r["ci95"][0], (t, r)
-    assert trained.settings["layouts"] == "random" and trained.shots > 5000 and random_.shots > 3000
 
 
 @pytest.mark.xfail(strict=True, reason=(
     "the paper's configuration alone (sigmoid network, online steps only) does not out-score the random player after a "
-    "CI-sized run: measured -0.12 [-0.23, -0.04] vs -0.18 [-0.35, 0.00] per shot (5,000 shots, 48 games), and no length "
-    "from 5,000 to 40,000 shots beat random reliably; the cuelearn preset does (test_cuelearn_preset_*). Strict, so "
-    "that a change that makes the paper's configuration pass shows up. See docs/players.md."))
+    "CI-sized run: -1.24 per shot against random's -0.52 at training seed 0 (5,000 shots, 48 games); the cuelearn "
+    "preset does (test_cuelearn_preset_*). Strict, so that a change that makes the paper's configuration pass shows up."))
 def test_paper_configuration_scores_more_than_the_random_player(ci_run):
     _, _, trained, random_ = ci_run
     t, r = trained.metrics["mean_reward"], random_.metrics["mean_reward"]
@@ -274,10 +278,31 @@ def test_reproduce_writes_the_report_with_the_papers_numbers(tmp_path):
     assert "kept" in text and "Output encodings" in text
 
 
-def test_evaluation_seeds_never_meet_training_seeds():
-    from cuelearn.experiments.common import EVAL_SEED_BASE, TRAIN_SEED_LIMIT, eval_seed
+def test_training_and_evaluation_layout_streams_are_disjoint_by_construction():
+    """The streams differ by their purpose word, for any seeds: the same (seed,
+    index) gives different layouts in training and evaluation, and seeds take
+    the whole 32-bit range."""
+    from cuelearn.experiments.common import UINT32_MAX, layout_seed, stream
 
-    assert TRAIN_SEED_LIMIT + 1024 < EVAL_SEED_BASE <= eval_seed(0, 0)
-    assert len({eval_seed(s, g) for s in range(3) for g in range(1000)}) == 3000
-    with pytest.raises(ValueError):
-        TrainConfig(seed=TRAIN_SEED_LIMIT)
+    for seed in (0, 12345, UINT32_MAX):
+        train = {layout_seed("train-layouts", seed, i) for i in range(64)}
+        evaluation = {layout_seed("eval-layouts", seed, g) for g in range(64)}
+        assert not train & evaluation and len(train) == len(evaluation) == 64
+    assert stream("eval-noise", 5, 1).entropy != stream("eval-layouts", 5, 1).entropy
+    with pytest.raises(ValueError, match="0..4294967295"):
+        layout_seed("eval-layouts", UINT32_MAX + 1, 0)
+    assert TrainConfig(seed=UINT32_MAX).seed == UINT32_MAX
+    with pytest.raises(ValueError, match="seed must have a value >= 0 and <= 4294967295"):
+        TrainConfig(seed=-1)
+
+
+def test_an_evaluation_game_plays_the_same_in_any_batch(tmp_path):
+    """Game g's layout and noise come from its own (seed, g) streams and a
+    network plays row by row: 16 tables, 3 tables or 1 give the same games."""
+    run = tmp_path / "run"
+    Trainer(TrainConfig.preset("paper", method="negative", shots=64, num_envs=16, rank=1.0), run).run(progress=False)
+    for spec in (str(run), "random", "expert:rank=2"):
+        per = [evaluate_player(load_player(spec), games=5, seed=3, max_shots=25, num_envs=n).games for n in (16, 3, 1)]
+        for other in per[1:]:
+            for key in per[0]:
+                np.testing.assert_array_equal(per[0][key], other[key], err_msg=f"{spec}: {key}")

@@ -62,6 +62,11 @@ def _optional(tp):
     return tp, False
 
 
+def _num(v: float) -> str:
+    """A bound as people read it: 4294967295, not 4.29497e+09."""
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e16 else f"{v:g}"
+
+
 def describe_value(v: Any) -> str:
     text = repr(v)
     return text if len(text) <= 60 else text[:57] + "..."
@@ -109,9 +114,9 @@ def _check_value(path: str, tp, value: Any, meta: dict) -> Any:
                 (lo is not None and (v < lo or (meta.get("lo_open") and v == lo))) or (hi is not None and v > hi)):
             bounds = []
             if lo is not None:
-                bounds.append(f"{'>' if meta.get('lo_open') else '>='} {lo:g}")
+                bounds.append(f"{'>' if meta.get('lo_open') else '>='} {_num(lo)}")
             if hi is not None:
-                bounds.append(f"<= {hi:g}")
+                bounds.append(f"<= {_num(hi)}")
             what = "entries" if isinstance(value, tuple) else "a value"
             raise ConfigError(f"{path} must have {what} {' and '.join(bounds)}, got {describe_value(value)}")
     return value

@@ -95,6 +95,10 @@ def as_input(obs: np.ndarray, input_size: int) -> torch.Tensor:
     return t
 
 
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    return np.float32(1.0) / (np.float32(1.0) + np.exp(-x))
+
+
 @dataclass
 class Learner:
     """The network and its optimiser: forward passes and the paper's per-sample
@@ -114,6 +118,25 @@ class Learner:
         """Network outputs for a batch of observations, (B, output_size) float64."""
         with torch.no_grad():
             return self.model(as_input(obs, self.config.input_size)).double().numpy()
+
+    def predict_rows(self, obs: np.ndarray) -> np.ndarray:
+        """Network outputs one row at a time (numpy, float32; (B, output_size)
+        float64): a row's output never depends on the batch it comes in, which a
+        batched matrix product does not promise (its rounding changes with the
+        batch size). Players that play, not learn, use it (``NetworkPlayer``)."""
+        x = as_input(obs, self.config.input_size).numpy()
+        if self.config.center_inputs:
+            x = np.float32(2.0) * x - np.float32(1.0)
+        layers = [(l.weight.detach().numpy(), l.bias.detach().numpy()) for l in self.model.layers]
+        hidden = np.tanh if self.config.activation == "tanh" else _sigmoid
+        out = np.empty((x.shape[0], self.config.output_size))
+        for i in range(x.shape[0]):
+            h = x[i]
+            for k, (w, b) in enumerate(layers):
+                h = w @ h + b
+                h = _sigmoid(h) if k == len(layers) - 1 else hidden(h)
+            out[i] = h
+        return out
 
     def step(self, obs: np.ndarray, target: np.ndarray) -> float:
         """One back-propagation step on (obs, target) -- one sample, or a batch

@@ -5,9 +5,10 @@
 reinforcement (``reinforcement.Reinforcement``: scheme, replay, mirrors and
 the expert), all built from one ``config.NetworkPlayerConfig``.
 
-* ``act``: one forward pass over the batch; the shot played is drawn about
-  the network's output (its mean shot, left in ``last``) with the spread of
-  the rank and the confidence.
+* ``act``: the network's output for the batch (learning: one batched forward
+  pass; playing: row by row, so that a game plays the same in any batch); the
+  shot played is drawn about it (its mean shot, left in ``last``) with the
+  spread of the rank and the confidence.
 * Learning (``learning=True``, training and ``player-node --learn``): one
   confidence, the learner's; ``observe`` learns the B shots **one at a time,
   in table order** (one back-propagation step per target, then the
@@ -41,7 +42,6 @@ __all__ = ["NetworkPlayer"]
 class NetworkPlayer(Player):
     """See the module docstring. ``learner`` is a ``network.Learner`` whose sizes fit ``config``."""
 
-    batch_invariant = False
 
     def __init__(self, config: NetworkPlayerConfig, learner, *, learning: bool = False, confidence: float = 0.0,
                  rank: float | None = None, greedy: bool = False, seed: int | None = None,
@@ -70,6 +70,8 @@ class NetworkPlayer(Player):
             replay_rng = np.random.default_rng(None if seed is None else [int(seed), 0xEE])
             self.reinforcement = Reinforcement.from_config(learner, config, rng=replay_rng)
         self.needs_balls = self.learning and config.reinforcement.method != "positive"
+        # playing, the forward pass runs row by row (Learner.predict_rows); learning, batched
+        self.batch_invariant = not self.learning
         self.shots = int(shots)  # shots learned from, over the player's whole life
         self._start_confidence = float(confidence)
         self._table_confidence = np.zeros(0)
@@ -125,7 +127,7 @@ class NetworkPlayer(Player):
         return t
 
     def act(self, obs, balls, rng, tables=None):
-        means = self.learner.predict(obs)
+        means = self.learner.predict(obs) if self.learning else self.learner.predict_rows(obs)
         mp, ma = decode_actions(means, self.action)
         confidence = None  # the player's one confidence (learning; greedy play ignores it)
         if not self.learning and not self.greedy:

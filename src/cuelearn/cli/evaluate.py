@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("players", nargs="+", metavar="SPEC",
                    help="player specs: random, expert[:rank=R], a run folder or weights file[:rank=R,greedy=true]")
     p.add_argument("--games", type=int, default=32, help="games per player (default 32)")
-    p.add_argument("--seed", type=int, default=0, help="evaluation seed, 0-999 (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="evaluation seed, any integer 0..2^32-1 (default 0)")
     p.add_argument("--layouts", choices=LAYOUT_NAMES, default="random",
                    help="held-out random layouts (default) or the rack")
     p.add_argument("--max-shots", type=int, default=300, help="shot limit of a game (default 300)")
@@ -46,8 +46,10 @@ def run(args) -> int:
 
     if args.games < 1:
         raise UserError(f"--games must be at least 1, got {args.games}")
-    if not 0 <= args.seed < 1000:
-        raise UserError(f"--seed must be in 0..999, got {args.seed}")
+    from ..configs import UINT32_MAX
+
+    if not 0 <= args.seed <= UINT32_MAX:
+        raise UserError(f"--seed must be an integer in 0..{UINT32_MAX}, got {args.seed}")
     if args.max_shots < 1:
         raise UserError(f"--max-shots must be at least 1, got {args.max_shots}")
     if not 1 <= args.num_envs <= 1024:

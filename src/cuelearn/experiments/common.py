@@ -1,29 +1,44 @@
 """Shared by training and evaluation: the vector env and the seeds.
 
-Seeds. Training resets its N tables with ``reset(seed=S)``, i.e. table i's
-layout stream is seeded with ``S + i``; ``S`` must be below ``TRAIN_SEED_LIMIT``
-(10^8). Evaluation seeds every game it plays explicitly with
-``EVAL_SEED_BASE + S * EVAL_GAMES_PER_SEED + g`` (game g of evaluation seed
-S), which is >= 10^9: the two never share a seed, so no layout stream of an
-evaluation is one training used ("held-out layouts").
+Seeds. Every layout stream and every evaluation game's noise comes from a
+``numpy.random.SeedSequence`` whose entropy is ``(purpose, seed, index)``:
+``purpose`` a fixed word per use (``PURPOSES``), ``seed`` the command's seed
+(any integer 0..2^32-1), ``index`` the table or game. Streams of different
+purposes are therefore different by construction, whatever the seeds: no
+evaluation game starts from a layout a training run drew ("held-out
+layouts"), for any pair of seeds. And an evaluation game's layout and noise
+depend on its own (seed, game) only, not on the table or batch it is played
+in, so the same game plays the same anywhere (``agents.rng``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TRAIN_SEED_LIMIT", "EVAL_SEED_BASE", "EVAL_GAMES_PER_SEED", "eval_seed", "make_vector_env"]
+from ..configs import UINT32_MAX
 
-TRAIN_SEED_LIMIT = 10 ** 8
-EVAL_SEED_BASE = 10 ** 9
-EVAL_GAMES_PER_SEED = 10 ** 6
+__all__ = ["PURPOSES", "stream", "layout_seed", "game_rng", "make_vector_env", "UINT32_MAX"]
+
+# purpose -> the word in its streams' entropy (ASCII of the name, as an integer)
+PURPOSES: dict[str, int] = {name: int.from_bytes(name.encode(), "big") for name in
+                            ("train-layouts", "eval-layouts", "eval-noise", "demo-layout")}
 
 
-def eval_seed(seed: int, game: int) -> int:
-    """The layout seed of evaluation game ``game`` under evaluation seed ``seed``."""
-    if not (0 <= int(seed) < 10 ** 3 and 0 <= int(game) < EVAL_GAMES_PER_SEED):
-        raise ValueError("evaluation seed must be in [0, 1000) and at most 10^6 games per seed")
-    return EVAL_SEED_BASE + int(seed) * EVAL_GAMES_PER_SEED + int(game)
+def stream(purpose: str, seed: int, index: int) -> np.random.SeedSequence:
+    """The seed sequence of table/game ``index`` for ``purpose`` under ``seed``."""
+    if not 0 <= int(seed) <= UINT32_MAX:
+        raise ValueError(f"a seed must be an integer in 0..{UINT32_MAX}, got {seed}")
+    return np.random.SeedSequence([PURPOSES[purpose], int(seed), int(index)])
+
+
+def layout_seed(purpose: str, seed: int, index: int) -> int:
+    """A 128-bit integer seed (what ``env.reset(seed=...)`` takes) from ``stream``."""
+    words = stream(purpose, seed, index).generate_state(4, np.uint32)
+    return int.from_bytes(words.astype("<u4").tobytes(), "little")
+
+
+def game_rng(purpose: str, seed: int, index: int) -> np.random.Generator:
+    return np.random.default_rng(stream(purpose, seed, index))
 
 
 def make_vector_env(num_envs: int, observation: str = "tuples", action: str = "vector", table: str = "pool-7ft",

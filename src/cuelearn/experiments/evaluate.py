@@ -15,7 +15,9 @@ rank's spread only, no confidence (deterministic at rank 0, so such loops
 stay). ``rank`` overrides the player's rank.
 
 Layouts: ``random`` -- game g of evaluation seed S starts from the random
-layout seeded with ``eval_seed(S, g)`` (>= 10^9, never a training seed);
+layout seeded by (S, g) for evaluation only (``common``: a stream no training
+run draws from); its shot noise comes from its own (S, g) stream too, so a
+game plays the same whatever table or batch it is played in;
 ``rack`` -- every game starts from the rack (the seed then only drives the
 player's noise).
 
@@ -40,7 +42,7 @@ import numpy as np
 
 from ..agents.players import Player, Transition
 from ..game import LAYOUT_NAMES
-from .common import eval_seed, make_vector_env
+from .common import game_rng, layout_seed, make_vector_env
 
 __all__ = ["evaluate_player", "bootstrap_ci", "METRICS", "EvalResult", "format_table"]
 
@@ -99,11 +101,11 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
     env = make_vector_env(n_tab, player.observation, player.action, player.table, max_shots, layouts,
                           player.max_speed)
     tables = env.unwrapped
-    rng = np.random.default_rng([int(seed), 0xE7A1])
+    rngs = [game_rng("eval-noise", seed, g) for g in range(n_tab)]  # table i: its game's generator
     per_game = {"shots": np.zeros(games, dtype=np.int64), "pots": np.zeros(games, dtype=np.int64),
                 "white": np.zeros(games, dtype=np.int64), "no_hit": np.zeros(games, dtype=np.int64),
                 "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool)}
-    obs, _ = env.reset(seed=[eval_seed(seed, g) for g in range(n_tab)])
+    obs, _ = env.reset(seed=[layout_seed("eval-layouts", seed, g) for g in range(n_tab)])
     player.reset()
     game_of = np.arange(n_tab)  # game played on each table; -1: idle
     next_game = n_tab
@@ -117,7 +119,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
     try:
         while np.any(game_of >= 0):
             balls = tables.balls() if player.needs_balls else None
-            actions = player.act(obs, balls, rng)
+            actions = player.act(obs, balls, rngs)
             next_obs, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
             done = np.asarray(terms) | np.asarray(truncs)
             player.observe(Transition(obs, actions, rewards, balls))
@@ -138,7 +140,8 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                         bar.update(1)
                     if next_game < games:
                         game_of[i] = next_game
-                        new_seeds[i] = eval_seed(seed, next_game)
+                        new_seeds[i] = layout_seed("eval-layouts", seed, next_game)
+                        rngs[i] = game_rng("eval-noise", seed, next_game)
                         reset_mask[i] = True
                         next_game += 1
                     else:

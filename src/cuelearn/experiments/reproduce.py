@@ -216,11 +216,11 @@ def _aim_stats(folder: Path, n: int = 512) -> dict:
     from ..agents.network_player import NetworkPlayer
     from ..encodings import ObservationEncoding, decode_actions
     from ..game import random_layout
-    from .common import eval_seed
+    from .common import layout_seed
 
     player = NetworkPlayer.from_weights(folder)
     enc = ObservationEncoding(player.observation, player.table)
-    rng = np.random.default_rng(eval_seed(999, 0))
+    rng = np.random.default_rng(layout_seed("eval-layouts", 999, 0))
     obs = np.stack([enc.encode(random_layout(rng).to_state()) for _ in range(n)])
     _, ang = decode_actions(player.learner.predict(obs), player.action)
     return {"angles": ang, "left": float(np.mean(np.cos(ang) < 0)), "up": float(np.mean(np.sin(ang) > 0)),
@@ -357,11 +357,11 @@ def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[in
     from ..encodings import ObservationEncoding, balls_from_state, decode_actions
     from ..game import PoolGame, random_layout
     from ..render import animate_game
-    from .common import eval_seed
+    from .common import layout_seed
 
     player = load_player(str(run))
     player.reset()
-    game = PoolGame(player.table, layout=random_layout(eval_seed(seed, 999_999)), max_shots=shots,
+    game = PoolGame(player.table, layout=random_layout(layout_seed("demo-layout", seed, 0)), max_shots=shots,
                     max_speed=player.max_speed)
     enc = ObservationEncoding(player.observation, game.table)
     rng = np.random.default_rng([seed, 0x61F])

@@ -42,7 +42,7 @@ from ..agents.players import Transition
 from ..agents.run_folder import RunFolder
 from ..configs import from_dict, leaf_overrides, merge, option, to_dict, validate
 from ..game import LAYOUT_NAMES
-from .common import TRAIN_SEED_LIMIT, make_vector_env
+from .common import UINT32_MAX, layout_seed, make_vector_env
 
 __all__ = ["TrainConfig", "Trainer", "train", "run_summary", "PRESETS"]
 
@@ -56,7 +56,7 @@ class TrainConfig:
 
     shots: int = option(5000, "shots to train for (the run ends at the first whole step of num_envs shots "
                               "that reaches it)", lo=1, hi=10 ** 10)
-    seed: int = option(0, "training seed: network, noise and layouts", lo=0, hi=TRAIN_SEED_LIMIT - 1)
+    seed: int = option(0, "training seed: network, noise and layouts", lo=0, hi=UINT32_MAX)
     num_envs: int = option(16, "tables played side by side", lo=1, hi=1024)
     layout: str = option("random", "how each game starts: seeded random layouts or the rack",
                          choices=LAYOUT_NAMES)
@@ -219,7 +219,7 @@ class Trainer:
         self.tables = self.env.unwrapped
         self.player = NetworkPlayer.create(c.player, seed=c.seed, name=str(self.folder.path))
         self.rng = np.random.default_rng([c.seed, 0x5EED])
-        self.obs, _ = self.env.reset(seed=int(c.seed))
+        self.obs, _ = self.env.reset(seed=[layout_seed("train-layouts", c.seed, i) for i in range(c.num_envs)])
         self.games = _TableGames.fresh(c.num_envs)
         self.shots_done = 0
         self.games_done = 0

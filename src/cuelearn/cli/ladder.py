@@ -1,0 +1,65 @@
+"""``cuelearn ladder``: a round robin of matches and an Elo ladder with intervals.
+
+    cuelearn ladder SPEC SPEC [SPEC ...] --frames-per-pair N --seed S --out DIR [--workers W] [--json]
+
+Every pair of players plays ``--frames-per-pair`` frames; Elo by a
+maximum-likelihood Bradley-Terry fit (draws as half points), anchored at
+``random`` = 0 when it plays (else the first spec), 95% intervals by
+bootstrap over frames (docs/ladder.md). Results of finished frames are saved
+in DIR as they come: killed and run again with the same arguments, the
+ladder continues and ends with the table of an uninterrupted run. Writes
+``DIR/ladder.json`` and ``DIR/ladder.png``; ``--json`` prints ladder.json's object.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("players", nargs="+", metavar="SPEC", help="player specs (at least two)")
+    p.add_argument("--frames-per-pair", type=int, default=200, help="frames each pair plays (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
+    p.add_argument("--out", required=True, help="folder of the ladder's results, ladder.json and ladder.png")
+    p.add_argument("--workers", type=int, default=1, help="processes playing pairs (default 1; same results)")
+    p.add_argument("--tables", type=int, default=16, help="frames played side by side in a match (default 16)")
+    p.add_argument("--max-shots", type=int, default=300, help="shots of both players that end a frame (default 300)")
+    p.add_argument("--json", action="store_true", help="print ladder.json's object")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def run(args) -> int:
+    import json
+
+    from cuelearn.cli.main import UserError
+
+    from ..agents import load_player
+    from ..experiments.ladder import run_ladder
+    from .match import check_common, load_all
+
+    check_common(args)
+    if len(args.players) < 2:
+        raise UserError(f"a ladder needs at least two players, got {len(args.players)}")
+    if len(set(args.players)) != len(args.players):
+        raise UserError("a player spec appears twice in the ladder")
+    if args.frames_per_pair < 1:
+        raise UserError(f"--frames-per-pair must be at least 1, got {args.frames_per_pair}")
+    if not 1 <= args.workers <= 64:
+        raise UserError(f"--workers must be in 1..64, got {args.workers}")
+    load_all(args.players)  # every spec checked before a frame is played
+    try:
+        ladder = run_ladder(args.players, args.out, frames_per_pair=args.frames_per_pair, seed=args.seed,
+                            load=load_player, workers=args.workers, tables=args.tables, max_shots=args.max_shots,
+                            progress=not (args.no_progress or args.json))
+    except (ValueError, OSError) as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+    if args.json:
+        print(json.dumps(ladder, sort_keys=True))
+        return 0
+    print(f"ladder of {len(args.players)} players, {args.frames_per_pair} frames a pair (seed {args.seed}); "
+          f"written to {args.out}/ladder.json and ladder.png")
+    width = max(len(p["spec"]) for p in ladder["players"])
+    for p in ladder["players"]:
+        lo, hi = p["ci95"]
+        print(f"  {p['spec']:<{width}}  Elo {p['elo']:7.1f}  [{lo:7.1f}, {hi:7.1f}]  {p['frames']} frames")
+    return 0

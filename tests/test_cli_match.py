@@ -1,0 +1,69 @@
+"""``cuelearn match`` and ``cuelearn ladder``: the JSON contracts, resume, and user errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cuelearn.cli.main import main
+
+
+def _err(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_match_json_contract(capsys):
+    assert main(["match", "expert:rank=5", "random", "--frames", "6", "--seed", "4", "--tables", "3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"a", "b", "frames", "wins", "draws", "losses", "score", "points_a", "points_b",
+            "shots_per_frame"} <= set(out)
+    assert (out["a"], out["b"], out["frames"]) == ("expert:rank=5", "random", 6)
+    assert out["wins"] + out["draws"] + out["losses"] == 6
+    assert set(out["score"]) == {"mean", "ci95"}
+    assert out["score"]["mean"] == pytest.approx((out["wins"] + out["draws"] / 2) / 6)
+    assert "records" not in out
+    # the same match in one batch of 6 or on one table: the same result (frames depend on their own seeds)
+    assert main(["match", "expert:rank=5", "random", "--frames", "6", "--seed", "4", "--tables", "1", "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert (again["wins"], again["draws"], again["points_a"]) == (out["wins"], out["draws"], out["points_a"])
+
+
+@pytest.mark.parametrize("args,message", [
+    (["match", "expert", "nobody", "--frames", "2"], "unknown player 'nobody'"),
+    (["match", "expert", "random", "--frames", "0"], "--frames must be at least 1"),
+    (["match", "expert", "random", "--seed", "-3"], "--seed must be an integer in 0..4294967295"),
+    (["match", "expert", "random", "--tables", "0"], "--tables must be in 1..1024"),
+    (["ladder", "random", "--out", "x"], "at least two players"),
+    (["ladder", "random", "random", "--out", "x"], "appears twice"),
+    (["ladder", "random", "expert:rank=-1", "--out", "x"], "rank must have a value >= 0"),
+    (["ladder", "random", "expert", "--frames-per-pair", "0", "--out", "x"], "--frames-per-pair must be at least 1"),
+])
+def test_bad_arguments_are_one_sentence(args, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(args) == 2
+    err = _err(capsys)
+    assert message in err, err
+    assert not (tmp_path / "x").exists()  # nothing written before the arguments were checked
+
+
+def test_ladder_json_and_a_second_run_continues(tmp_path, capsys):
+    out = tmp_path / "lad"
+    args = ["ladder", "random", "expert:rank=20", "expert:rank=2", "--frames-per-pair", "4", "--seed", "1",
+            "--out", str(out), "--tables", "4"]
+    assert main(args + ["--json"]) == 0
+    ladder = json.loads(capsys.readouterr().out)
+    assert ladder == json.loads((out / "ladder.json").read_text())
+    assert (out / "ladder.png").is_file()
+    by = {p["spec"]: p for p in ladder["players"]}
+    assert set(by) == {"random", "expert:rank=20", "expert:rank=2"} and by["random"]["elo"] == 0.0
+    for p in ladder["players"]:
+        assert p["ci95"][0] <= p["elo"] <= p["ci95"][1] and p["frames"] == 8
+    # run again with the same arguments: nothing is replayed, the same table
+    assert main(args + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["players"] == ladder["players"]
+    # other arguments in the same folder: refused, one sentence
+    assert main(args[:-4] + ["--seed", "2", "--out", str(out)]) == 2
+    assert "seed" in _err(capsys)
