@@ -10,8 +10,10 @@
   (``GAME_FIELDS``, one row per finished game).
 
 Every file is written atomically. A checkpoint records how far each log had
-been written (``offsets``); opening the logs again checks that each is at
-least that long and cuts it back to it, so logs and checkpoint always agree.
+been written (``offsets``) and a CRC-32 of what it held up to there
+(``crcs``); opening the logs again checks both before touching anything,
+then cuts each log back to its offset, so logs and checkpoint always agree
+and a log changed behind the run's back is refused, not continued.
 While a run is open its folder is locked (``run.lock``, an advisory lock), so
 a second process cannot write into it at the same time. Temporary files left
 by a kill during a write are removed when the folder is opened.
@@ -22,6 +24,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +60,8 @@ class RunFolder:
         self._logs: dict[str, Any] = {}
         self._writers: dict[str, Any] = {}
         self._lock = None
+        self._crcs: dict[str, int] = {}     # CRC-32 of each log up to the last checkpoint
+        self._offsets: dict[str, int] = {}
 
     # ------------------------------------------------------------ opening
     def holds_run(self) -> bool:
@@ -130,32 +135,42 @@ class RunFolder:
                 pass
 
     # ------------------------------------------------------------ logs
-    def open_logs(self, offsets: dict[str, int] | None = None) -> None:
+    def open_logs(self, offsets: dict[str, int] | None = None, crcs: dict[str, int] | None = None) -> None:
         """Open ``shots.csv`` and ``games.csv`` for appending: new (with their
         header) when ``offsets`` is None, else cut back to the checkpoint's
-        offsets after checking that each log reaches them."""
-        for name, header in LOGS.items():
+        offsets after checking that each log reaches them and holds, up to
+        there, what the checkpoint saw (``crcs``)."""
+        checked = {}
+        for name in LOGS:  # every check before any file is touched
             path = self.path / name
             off = 0 if offsets is None else int(offsets.get(name, 0))
-            if off > 0:
-                size = path.stat().st_size if path.exists() else 0
-                if size < off:
-                    raise RunError(f"{path} is shorter ({size} bytes) than the checkpoint recorded ({off} bytes): "
-                                   "the log was cut or replaced; the run cannot continue exactly")
+            if off <= 0:
+                continue
+            try:
                 with open(path, "rb") as fh:
-                    fh.seek(off - 1)
-                    if fh.read(1) != b"\n":
-                        raise RunError(f"{path} does not end a row where the checkpoint recorded it; "
-                                       "the log was edited; the run cannot continue exactly")
-                fh = open(path, "r+b")
-                fh.truncate(off)
-                fh.close()
+                    head = fh.read(off)
+            except OSError as exc:
+                raise RunError(f"cannot read {path} ({_why(exc)}); the run cannot continue exactly") from None
+            if len(head) < off:
+                raise RunError(f"{path} is shorter ({len(head)} bytes) than the checkpoint recorded ({off} bytes): "
+                               "the log was cut or replaced; the run cannot continue exactly")
+            crc = zlib.crc32(head)
+            if crcs is not None and name in crcs and crc != int(crcs[name]):
+                raise RunError(f"{path} was changed since the last checkpoint; the run cannot continue exactly")
+            checked[name] = (off, crc)
+        for name, header in LOGS.items():
+            path = self.path / name
+            if name in checked:
+                off, crc = checked[name]
+                os.truncate(path, off)
                 self._logs[name] = open(path, "a", newline="")
                 self._writers[name] = csv.writer(self._logs[name])
             else:
                 self._logs[name] = open(path, "w", newline="")
                 self._writers[name] = csv.writer(self._logs[name])
                 self._writers[name].writerow(header)
+                off, crc = 0, 0
+            self._offsets[name], self._crcs[name] = off, crc
 
     def log_shot(self, row) -> None:
         self._writers["shots.csv"].writerow(row)
@@ -163,20 +178,24 @@ class RunFolder:
     def log_game(self, row) -> None:
         self._writers["games.csv"].writerow(row)
 
-    def flush_logs(self) -> dict[str, int]:
-        """Flush and fsync the logs; their offsets."""
-        out = {}
+    def flush_logs(self) -> tuple[dict[str, int], dict[str, int]]:
+        """Flush and fsync the logs; their offsets and CRC-32s (what a checkpoint records)."""
         for name, fh in self._logs.items():
             fh.flush()
             os.fsync(fh.fileno())
-            out[name] = fh.tell()
-        return out
+            end = fh.tell()
+            with open(self.path / name, "rb") as raw:  # only what was written since the last checkpoint
+                raw.seek(self._offsets[name])
+                self._crcs[name] = zlib.crc32(raw.read(end - self._offsets[name]), self._crcs[name])
+            self._offsets[name] = end
+        return dict(self._offsets), dict(self._crcs)
 
     # ------------------------------------------------------------ checkpoints
     def save(self, player, tensors: dict, state: dict, metadata: dict) -> dict:
         """A checkpoint: logs flushed (their offsets into ``state``), then the
         checkpoint, the player's weights and ``metadata``, each atomically."""
-        state = dict(state, offsets=self.flush_logs())
+        offsets, crcs = self.flush_logs()
+        state = dict(state, offsets=offsets, crcs=crcs)
         save_checkpoint(self.checkpoint_file, tensors, state)
         player.save_weights(self.weights_file)
         atomic_write_json(self.metadata_file, metadata)

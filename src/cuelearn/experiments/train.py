@@ -197,10 +197,10 @@ class Trainer:
         self.resumed = 0
         self.interrupted = False
         self._recent: list[tuple[float, int]] = []
-        offsets = None
+        offsets = crcs = None
         if resume:
-            offsets = self._load()
-        self.folder.open_logs(offsets)
+            offsets, crcs = self._load()
+        self.folder.open_logs(offsets, crcs)
 
     def close(self) -> None:
         """Release the run folder and the env without training (a run that is not run)."""
@@ -236,7 +236,7 @@ class Trainer:
                  "elapsed": self.elapsed, "resumed": self.resumed}
         self.folder.save(self.player, tensors, state, self.metadata())
 
-    def _load(self) -> dict:
+    def _load(self) -> tuple[dict, dict]:
         arrays, state = self.folder.load()
         try:
             self.player.load_state_dict(arrays, state["player"], source=f"checkpoint {self.folder.path}")
@@ -246,11 +246,11 @@ class Trainer:
             self.shots_done, self.games_done = int(state["shots"]), int(state["games"])
             self.elapsed = float(state["elapsed"])
             self.resumed = int(state["resumed"]) + 1
-            offsets = dict(state["offsets"])
+            offsets, crcs = dict(state["offsets"]), dict(state["crcs"])
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"checkpoint {self.folder.checkpoint_file} does not fit this run ({exc})") from None
         self.obs = self.tables.observations()
-        return offsets
+        return offsets, crcs
 
     def metadata(self, summary: dict | None = None) -> dict:
         from .. import __version__

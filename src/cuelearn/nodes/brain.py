@@ -211,7 +211,7 @@ def make_brain(spec: str, *, learn: bool = False, seed: int | None = None, out: 
             run.close()
             raise ValueError(f"{out_dir} already holds a training run; give --out another folder")
         player.load_state_dict(arrays, state["player"], source=f"checkpoint {out_dir}")
-        run.open_logs(state["offsets"])
+        run.open_logs(state["offsets"], state.get("crcs"))
         return PlayerBrain(player, seed=seed, run=run, source=str(state["online"].get("from")), resumed=state)
     config = {}
     if (base / "config.json").is_file():
