@@ -603,6 +603,47 @@ def test_every_bad_request_gets_an_error_reply_and_the_node_keeps_serving(sim):
     assert node.proc.poll() is None
 
 
+def test_floods_wildcards_and_huge_numbers_are_refused_and_the_node_keeps_serving(tmp_path):
+    """A flood of 3,000 shots at one table: at most MAX_PENDING wait, the rest are refused at
+    once, the refusals are logged at a bounded rate; a wildcard query changes no table; an
+    integer of 400 digits or 5,000 digits is an error reply, not a traceback."""
+    from cuelearn.nodes.sim_node import MAX_PENDING, REJECT_LOG_BURST
+
+    port = free_port()
+    node = start_sim(port, "fa,fb", "--max-shots", "100000")
+    try:
+        with client(port) as s:
+            for t in ("fa", "fb"):
+                wait_table(s, t)
+            seq_fb = TableClient(s, "fb", timeout=10).reset()["seq"]
+            replies = async_shots(s, "fa", [{"power": 0.01, "angle": 1.0}] * 3000, timeout=120)
+            refused = [json.loads(p)["error"] for kind, p in replies if kind == "err"]
+            played = [p for kind, p in replies if kind == "ok"]
+            assert played and len(refused) + len(played) == 3000
+            assert refused and all(f"{MAX_PENDING} requests waiting" in e for e in refused)
+            # wildcards: every table it reaches answers with an error; nothing changes
+            for key in ("cuelearn/*/reset", "cuelearn/**", "**"):
+                got = list(s.get(key, payload=json.dumps({"power": 0.5, "angle": 1.0}).encode(), timeout=10))
+                assert got and all(r.err is not None for r in got), key
+                assert all("wildcard queries are not served" in json.loads(r.err.payload.to_bytes())["error"]
+                           for r in got)
+            assert TableClient(s, "fb", timeout=10).shot(0.3, 1.0)["seq"] == seq_fb + 1
+            for big in ("1" + "0" * 400, "9" * 5000):
+                r = list(s.get(C.shot_key("fb"), payload=('{"power": 0.5, "angle": ' + big + "}").encode(),
+                               timeout=10))
+                assert len(r) == 1 and r[0].err is not None
+                assert "too" in json.loads(r[0].err.payload.to_bytes())["error"]
+        time.sleep(0.5)
+        assert node.proc.poll() is None
+    finally:
+        assert node.terminate() == 0
+    err = "\n".join(node.err)
+    assert "Traceback" not in err
+    logged = err.count("rejected shot request")
+    assert logged <= 2 * REJECT_LOG_BURST + 10, logged  # not one line per refused request
+    assert "more rejected requests were not logged" in err
+
+
 # ---------------------------------------------------------------- player node(s)
 
 def test_player_node_plays_tables_on_two_sim_nodes(sim):
@@ -780,6 +821,9 @@ def test_player_node_stops_cleanly_on_sigterm_while_waiting():
     (["sim-node", "--table-id", "a/b"], "table id"),
     (["sim-node", "--table-id", "t1", "--listen", "127.0.0.1:7447"], "must look like tcp/HOST:PORT"),
     (["sim-node", "--table-id", "t1", "--zenoh-config", "/nonexistent/z.json5"], "does not exist"),
+    (["sim-node", "--table-id", "t1", "--zenoh-config", "/tmp"], "is a folder, not a file"),
+    (["sim-node", "--table-id", "t1", "--zenoh-config", "/bin/sh"], "is not UTF-8 text"),
+    (["player-node", "random", "--tables", "t1", "--zenoh-config", "/bin/sh"], "is not UTF-8 text"),
     (["sim-node", "--table-id", "t1", "--max-shots", "0"], "--max-shots"),
     (["player-node", "random", "--tables", "t1", "--games", "0"], "--games"),
     (["player-node", "random", "--tables", "t1", "--learn"], "does not learn"),

@@ -55,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         tables = parse_table_ids(args.tables)
         conf = client_config(args.listen, args.connect, args.zenoh_config).with_ports()
+        conf.to_zenoh()  # a bad configuration file is found now, before anything starts
     except (ContractError, ConfigError) as exc:
         raise UserError(str(exc)) from None
     if args.games is not None and args.games < 1:

@@ -22,6 +22,8 @@ from typing import Any, Iterable, Sequence
 DEFAULT_PORT = 7447
 #: Where a sim node listens, and a player node connects, by default.
 DEFAULT_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
+#: A Zenoh configuration file is small; a larger one is not read.
+MAX_CONFIG_BYTES = 1 << 20
 #: Listening endpoint with a port picked by the system (loopback only).
 ANY_PORT_ENDPOINT = "tcp/127.0.0.1:0"
 
@@ -163,10 +165,22 @@ def make_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), c
     connect = [check_endpoint(e) for e in connect]
     if config_file:
         path = Path(config_file)
+        if path.is_dir():
+            raise ConfigError(f"zenoh configuration file {config_file} is a folder, not a file")
         if not path.is_file():
             raise ConfigError(f"zenoh configuration file {config_file} does not exist")
         try:
-            conf = zenoh.Config.from_json5(path.read_text())
+            with open(path, "rb") as fh:
+                data = fh.read(MAX_CONFIG_BYTES + 1)
+            if len(data) > MAX_CONFIG_BYTES:
+                raise ConfigError(f"zenoh configuration file {config_file} is larger than {MAX_CONFIG_BYTES} bytes")
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ConfigError(f"zenoh configuration file {config_file} is not UTF-8 text") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot read zenoh configuration file {config_file} ({exc.strerror})") from None
+        try:
+            conf = zenoh.Config.from_json5(text)
         except zenoh.ZError as exc:
             raise ConfigError(f"zenoh configuration file {config_file} is not valid: {_first_line(exc)}") from None
         settings: dict[str, Any] = {}

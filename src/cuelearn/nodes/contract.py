@@ -170,6 +170,8 @@ def loads(payload: bytes | bytearray | memoryview | str | None, what: str) -> An
     except (json.JSONDecodeError, RecursionError) as exc:
         msg = exc.msg if isinstance(exc, json.JSONDecodeError) else "nested too deeply"
         raise ContractError(f"the {what} is not valid JSON ({msg})") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise ContractError(f"the {what} holds a number too long to read") from None
 
 
 def dumps(message: Mapping[str, Any]) -> bytes:
@@ -211,7 +213,10 @@ def _number(obj: Mapping[str, Any], name: str, what: str, default: float | None 
     v = obj[name]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ContractError(f"{name!r} must be a number, got {_json_type(v)}")
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:
+        raise ContractError(f"{name!r} is too large a number") from None
     if not math.isfinite(v):
         raise ContractError(f"{name!r} must be a finite number, got {v}")
     return v

@@ -17,7 +17,14 @@ How requests run:
   to it) and ``score`` (shots only), before the table's next request. Publishers block
   rather than drop (``CongestionControl.BLOCK``).
 * A malformed request gets ``{"error": "<sentence>"}`` as an error reply; the node logs it
-  and keeps serving. An unexpected failure is answered the same way (and logged in full).
+  (at most ``REJECT_LOG_BURST`` lines per ``REJECT_LOG_PERIOD`` seconds, then one line saying
+  how many it did not log) and keeps serving. An unexpected failure is answered the same way
+  (and logged in full).
+* A table queues at most ``MAX_PENDING`` requests; one more is answered at once with an error
+  (the client may retry), so a flood cannot grow the node's memory without bound.
+* Queries are served on a table's own keys only: a query whose key expression is a wildcard
+  (``cuelearn/*/reset``, ``**``) is answered with an error by each table it reaches and
+  changes nothing, so one request never resets or plays every table at once.
 
 The node wraps ``cuelearn.game`` (never ``env``) and ``cuelearn.render`` for the top view.
 """
@@ -39,6 +46,12 @@ from . import contract as C
 from .contract import ContractError, ResetRequest, ShotRequest
 
 log = logging.getLogger("cuelearn.nodes.sim")
+
+#: Requests a table holds in its queue at most (the rest are refused at once).
+MAX_PENDING = 64
+#: Rejected requests logged per period, at most (a flood writes a summary line instead).
+REJECT_LOG_BURST = 50
+REJECT_LOG_PERIOD = 10.0  # s
 
 #: The game's defaults (the paper's game); a sim node may override them on its command line.
 DEFAULT_TABLE = "pool-7ft"
@@ -226,6 +239,7 @@ class SimNode:
         self.rounds = 0          # rounds that simulated at least one shot
         self.batched_shots = 0   # shots simulated together with other tables' shots
         self._cv = threading.Condition()
+        self._reject_log = _RateLimitedLog(log, REJECT_LOG_BURST, REJECT_LOG_PERIOD)
         self._stop = threading.Event()
         self._closed = False
         self._engine: threading.Thread | None = None
@@ -266,13 +280,21 @@ class SimNode:
         self._engine.start()
 
     def _callback(self, tab: _Table, kind: str):
+        exact = C.key(tab.core.table_id, kind)
+
         def on_query(query) -> None:
             with self._cv:
                 if self._stop.is_set():
                     self._reply_error(tab, kind, query, "the sim node is shutting down", log_it=False)
-                    return
-                tab.pending.append((kind, query))
-                self._cv.notify()
+                elif str(query.key_expr) != exact:
+                    self._reply_error(tab, kind, query, f"wildcard queries are not served; ask {exact} for this "
+                                                        "table")
+                elif len(tab.pending) >= MAX_PENDING:
+                    self._reply_error(tab, kind, query, f"table {tab.core.table_id} has {MAX_PENDING} requests "
+                                                        "waiting; try again later")
+                else:
+                    tab.pending.append((kind, query))
+                    self._cv.notify()
         return on_query
 
     @staticmethod
@@ -386,7 +408,7 @@ class SimNode:
     def _reply_error(self, tab: _Table, kind: str, query, message: str, log_it: bool = True) -> None:
         tab.rejected += 1
         if log_it:
-            log.warning("table %s: rejected %s request: %s", tab.core.table_id, kind, message)
+            self._reject_log.warning("table %s: rejected %s request: %s", tab.core.table_id, kind, message)
         try:
             query.reply_err(C.dumps(C.error_message(message)), encoding=self._json)
         except Exception:
@@ -417,6 +439,7 @@ class SimNode:
         for tab in self.tables.values():
             for p in (tab.pub_balls, tab.pub_top_view, tab.pub_score):
                 _undeclare(p)
+        self._reject_log.flush()
 
     def __enter__(self) -> "SimNode":
         return self
@@ -430,6 +453,38 @@ class SimNode:
         return {"tables": {t: {"served": tab.served, "rejected": tab.rejected, "seq": tab.core.seq}
                            for t, tab in self.tables.items()},
                 "rounds": self.rounds, "batched_shots": self.batched_shots}
+
+
+class _RateLimitedLog:
+    """At most ``burst`` lines per ``period`` seconds; the next line after a quiet period says
+    how many were not written."""
+
+    def __init__(self, logger: logging.Logger, burst: int, period: float):
+        self.logger, self.burst, self.period = logger, burst, period
+        self._start, self._count, self._dropped = 0.0, 0, 0
+        self._lock = threading.Lock()
+
+    def warning(self, fmt: str, *args) -> None:
+        with self._lock:
+            now = time.monotonic()
+            if now - self._start >= self.period:
+                self._flush()
+                self._start, self._count = now, 0
+            if self._count >= self.burst:
+                self._dropped += 1
+                return
+            self._count += 1
+        self.logger.warning(fmt, *args)
+
+    def _flush(self) -> None:
+        if self._dropped:
+            self.logger.warning("%d more rejected requests were not logged", self._dropped)
+            self._dropped = 0
+
+    def flush(self) -> None:
+        """Say how many lines were not written (at the end)."""
+        with self._lock:
+            self._flush()
 
 
 def _drop(query) -> None:
