@@ -77,18 +77,21 @@ def test_paper_configuration_scores_more_than_the_random_player(ci_run):
 
 # The behavioural test proper: a CI-sized run of the cuelearn preset
 # (the paper's negative-neutral scheme and network with the additions of
-# docs/players.md, "A player that beats the random player"), about 85 s here.
-# Measured on this machine (evaluation seed 0, held-out random layouts):
-# trained 60,000 shots, seed 0, 64 games: +0.24 [+0.20, +0.29] per shot,
-# white potted 5.2% [4.8, 5.6]; (30,000 shots: +0.03 [-0.01, +0.07], 6.1%);
-# random, 200 games: -0.28 [-0.36, -0.18], 21.4% [20.8, 22.0]. The random
-# player's reward varies most (per-game SD ~0.66, so 200 of its short games,
-# ~22,000 shots, for a standard error of ~0.05); the trained player's 64
-# games give ~0.03, and the training seed moves its mean more (seed 3:
-# +0.16 [+0.10, +0.21]). The reward margin (0.25) sits well below the
-# measured 0.44-0.52 even for the weaker seed, and the 95% intervals must
-# not touch; the white margin (10 points) is more than 10 standard errors below
-# the measured 16.
+# docs/players.md, "A player that beats the random player"). Re-measured after
+# the seeding change (`bench/bench_paper_seeds.py --preset cuelearn --shots
+# 60000 --seeds 0 --games 64 --random-games 200`): trained, 64 games: +0.18
+# [+0.14, +0.21] per shot, white potted 5.7% [5.3, 6.1], a red potted on 3.9%
+# of shots; random, 200 games: -0.36 [-0.46, -0.26], 21.9% [21.2, 22.5],
+# 11.1%. The random player's reward varies most (per-game SD ~0.66, so 200 of
+# its short games for a standard error of ~0.05); the trained player's 64
+# games give ~0.02. The reward margin (0.25) sits 0.29 below the measured
+# difference (0.54), and the 95% intervals must not touch; the white margin
+# (10 points) is more than 10 standard errors below the measured 16.
+# What a player that never strikes could show (reward exactly 0, no red
+# reached, nothing potted) is ruled out separately: the trained player's
+# reward interval must lie above 0, it must reach a red on at least a fifth
+# of its shots and pot something. It pots less than the random player does:
+# that shortfall is stated in docs/players.md, not tested away.
 STRONG_SHOTS = 60000
 STRONG_EVAL_GAMES = 64
 RANDOM_EVAL_GAMES = 200
@@ -113,6 +116,14 @@ def test_cuelearn_preset_scores_more_than_the_random_player(strong_run):
     assert t["ci95"][0] > r["ci95"][1], (t, r)
     assert meta["shots"] >= STRONG_SHOTS and trained.settings["layouts"] == "random"
     assert st["confidence"] > 0.5  # it plays its own output, not the exploration noise
+
+
+def test_cuelearn_preset_does_what_a_player_that_never_strikes_cannot(strong_run):
+    _, _, trained, _, _ = strong_run
+    m = trained.metrics
+    assert m["mean_reward"]["ci95"][0] > 0.0, m["mean_reward"]     # a do-nothing player scores exactly 0
+    assert m["no_hit_rate"]["ci95"][1] < 0.8, m["no_hit_rate"]     # ... reaches no red (no-hit rate 1)
+    assert m["pot_rate"]["ci95"][0] > 0.0, m["pot_rate"]           # ... and pots nothing
 
 
 def test_cuelearn_preset_pots_the_white_less_than_the_random_player(strong_run):
