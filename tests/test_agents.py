@@ -34,8 +34,9 @@ R = 0.028575
 
 def test_paper_network_shape_and_outputs():
     learner = Learner(NetworkConfig())
-    sizes = [(l.in_features, l.out_features) for l in learner.model.layers]
-    assert sizes == [(75, 150), (150, 100), (100, 20), (20, 3)]
+    assert learner.sizes.tolist() == [75, 150, 100, 20, 3]
+    shapes = {k: v.shape for k, v in learner.tensors().items() if k.startswith("model.")}
+    assert shapes["model.layers.0.weight"] == (150, 75) and shapes["model.layers.3.bias"] == (3,)
     out = learner.predict(np.random.default_rng(0).random((10, 75)))
     assert out.shape == (10, 3) and np.all((out > 0) & (out < 1))  # sigmoid output layer
 
@@ -55,40 +56,52 @@ def test_uint8_images_are_scaled_to_unit_range():
     np.testing.assert_allclose(learner.predict(img), learner.predict(np.ones((1, 12))), rtol=1e-6)
 
 
-def test_step_is_the_papers_momentum_rule():
-    """dw(t) = -eta dE/dw + alpha dw(t-1), E = 1/2 sum (t - y)^2, sigmoid everywhere."""
-    cfg = NetworkConfig(input_size=3, hidden=(4,), output_size=2, learning_rate=0.5, momentum=0.8, seed=3)
+@pytest.mark.parametrize("activation,hidden,batch", [("sigmoid", (4,), 1), ("tanh", (5, 3), 2), ("sigmoid", (6, 4), 3)])
+def test_step_is_the_papers_momentum_rule(activation, hidden, batch):
+    """dw(t) = -eta dE/dw + alpha dw(t-1), E = 1/2 sum (t - y)^2 over the
+    samples, the hidden activation given, a sigmoid output: the compiled step
+    against the rule written out with PyTorch's autograd in float64."""
+    cfg = NetworkConfig(input_size=3, hidden=hidden, output_size=2, learning_rate=0.5, momentum=0.8, seed=3,
+                        activation=activation)
     learner = Learner(cfg)
-    x = np.array([[0.2, 0.7, 0.1]])
-    t = np.array([[0.9, 0.1]])
-    w = [(l.weight.detach().double().clone(), l.bias.detach().double().clone()) for l in learner.model.layers]
+    rng = np.random.default_rng(4)
+    x = rng.random((batch, 3))
+    t = rng.random((batch, 2))
+    n = len(hidden) + 1
+    tensors = learner.tensors()
+    w = [(torch.tensor(tensors[f"model.layers.{k}.weight"], dtype=torch.float64),
+          torch.tensor(tensors[f"model.layers.{k}.bias"], dtype=torch.float64)) for k in range(n)]
+    act = torch.tanh if activation == "tanh" else torch.sigmoid
 
     def grads(w):
-        xs = torch.tensor(2 * x - 1, dtype=torch.float64)  # centred inputs (the default)
+        h = torch.tensor(2 * x - 1, dtype=torch.float64)  # centred inputs (the default)
         params = [(a.clone().requires_grad_(), b.clone().requires_grad_()) for a, b in w]
-        h = xs
-        for a, b in params:
-            h = torch.sigmoid(h @ a.T + b)
+        for k, (a, b) in enumerate(params):
+            h = (torch.sigmoid if k == n - 1 else act)(h @ a.T + b)
         E = 0.5 * ((torch.tensor(t) - h) ** 2).sum()
         E.backward()
-        return [(a.grad, b.grad) for a, b in params]
+        return [(a.grad, b.grad) for a, b in params], float(E.detach())
 
     prev = [(torch.zeros_like(a), torch.zeros_like(b)) for a, b in w]
     for _ in range(3):
-        g = grads(w)
+        g, E = grads(w)
         dw = [(-0.5 * ga + 0.8 * pa, -0.5 * gb + 0.8 * pb) for (ga, gb), (pa, pb) in zip(g, prev)]
         w = [(a + da, b + db) for (a, b), (da, db) in zip(w, dw)]
         prev = dw
-        learner.step(x, t)
-    for (a, b), layer in zip(w, learner.model.layers):
-        np.testing.assert_allclose(layer.weight.detach().double().numpy(), a.numpy(), atol=1e-6)
-        np.testing.assert_allclose(layer.bias.detach().double().numpy(), b.numpy(), atol=1e-6)
+        assert learner.step(x, t) == pytest.approx(E, rel=1e-5)  # the loss before the step
+    got = learner.tensors()
+    for k, (a, b) in enumerate(w):
+        np.testing.assert_allclose(got[f"model.layers.{k}.weight"], a.numpy(), atol=1e-6)
+        np.testing.assert_allclose(got[f"model.layers.{k}.bias"], b.numpy(), atol=1e-6)
+    assert learner.updates == 3
 
 
 def test_same_seed_same_network_and_bad_config():
     a, b = Learner(NetworkConfig(seed=5)), Learner(NetworkConfig(seed=5))
     for k, v in a.tensors().items():
-        assert torch.equal(v, b.tensors()[k])
+        assert np.array_equal(v, b.tensors()[k])
+    assert not np.array_equal(a.tensors()["model.layers.0.weight"],
+                              Learner(NetworkConfig(seed=6)).tensors()["model.layers.0.weight"])
     with pytest.raises(ValueError, match="momentum"):
         NetworkConfig(momentum=1.5)
     with pytest.raises(ValueError, match="learning_rate must have a value > 0"):
@@ -502,8 +515,6 @@ def test_ball_positions_read_from_an_info_dict():
 
 
 def test_tanh_hidden_layers_keep_outputs_in_the_unit_interval_and_learn_faster_on_imitation():
-    import torch
-
     from cuelearn.agents.network import Learner, NetworkConfig
 
     with pytest.raises(ValueError, match="activation must be one of sigmoid, tanh"):

@@ -10,9 +10,7 @@ import time
 
 import pytest
 
-pytest.importorskip("torch")
-
-from cuelearn.cli.main import main  # noqa: E402
+from cuelearn.cli.main import main
 
 METRIC_KEYS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear")
 

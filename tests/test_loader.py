@@ -51,7 +51,6 @@ def test_builtin_players_and_their_keys():
 
 
 def test_a_trained_network_loads_from_its_folder_with_keys(tmp_path):
-    pytest.importorskip("torch")
     from cuelearn.experiments.train import TrainConfig, Trainer
 
     run = tmp_path / "run"
@@ -71,7 +70,6 @@ def test_a_trained_network_loads_from_its_folder_with_keys(tmp_path):
 
 def test_a_network_in_play_keeps_one_confidence_per_table(tmp_path):
     """Playing, each table's confidence follows the rule and starts again with a new game."""
-    pytest.importorskip("torch")
     from cuelearn.agents.network import Learner
     from cuelearn.agents.network_player import NetworkPlayer
     from cuelearn.agents.config import NetworkConfig
@@ -119,7 +117,7 @@ def test_per_table_generators_make_a_row_independent_of_its_batch():
     ({"player": {"network": {"hidden": 5}}}, "player.network.hidden must be a list of integers"),
     ({"num_envs": "16"}, "num_envs must be an integer, got '16'"),
     ({"seed": 0.5}, "seed must be an integer, got 0.5"),
-    ({"torch_threads": 1000000}, "torch_threads must have a value >= 1 and <= 64"),
+    ({"num_envs": 1000000}, "num_envs must have a value >= 1 and <= 1024"),
     ({"player": {"network": {"hidden": [100000]}}}, "hidden must have entries >= 1 and <= 4096"),
     ({"player": {"reinforcement": {"method": "bogus"}}}, "method must be one of positive"),
     ({"player": {"max_speed": float("nan")}}, "max_speed must be a finite number"),

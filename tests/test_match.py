@@ -114,7 +114,6 @@ def test_chunk_invariance():
 
 def test_chunk_invariance_with_a_network_player():
     """A network player with exploration on (a confidence per frame) too."""
-    pytest.importorskip("torch")
     from cuelearn.agents import NetworkPlayer, NetworkPlayerConfig
     from cuelearn.agents.config import ExplorationSection
     from cuelearn.agents.network import Learner, NetworkConfig

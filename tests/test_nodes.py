@@ -734,7 +734,6 @@ def test_a_learning_player_node_learns_as_its_run_did(tmp_path):
     """The node's player is the run's own (one ``NetworkPlayer`` built from the
     config its weights carry): method, expert and replay settings of a
     cuelearn-preset run carry over."""
-    pytest.importorskip("torch")
     from cuelearn.experiments.train import TrainConfig, Trainer
     from cuelearn.nodes.brain import make_brain
 
@@ -754,7 +753,6 @@ def test_a_learning_player_node_learns_as_its_run_did(tmp_path):
 def test_network_player_learns_online_and_checkpoints(sim, tmp_path):
     """A weights file plays through the graph; with --learn it trains on every reply and writes
     weights and a checkpoint that load again."""
-    pytest.importorskip("torch")
     from cuelearn.agents import Learner, NetworkPlayerConfig
     from cuelearn.agents.checkpoint import load_checkpoint, load_weights, save_weights
     from cuelearn.agents.config import NetworkConfig, ReinforcementSection

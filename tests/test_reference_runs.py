@@ -12,8 +12,6 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("torch")
-
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("record_reference_runs", ROOT / "tools" / "record_reference_runs.py")
 ref = importlib.util.module_from_spec(_spec)

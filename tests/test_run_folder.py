@@ -9,9 +9,7 @@ import struct
 
 import pytest
 
-pytest.importorskip("torch")
-
-from cuelearn.cli.main import main  # noqa: E402
+from cuelearn.cli.main import main
 
 
 def _err(capsys) -> str:
@@ -85,7 +83,7 @@ def test_a_hand_edited_config_is_refused(run, capsys, config, message):
 @pytest.mark.parametrize("path,value,message", [
     (("num_envs",), "16", "num_envs must be an integer"),
     (("seed",), 0.5, "seed must be an integer"),
-    (("torch_threads",), 1000000, "torch_threads must have a value >= 1 and <= 64"),
+    (("num_envs",), 1000000, "num_envs must have a value >= 1 and <= 1024"),
     (("player", "network", "hidden"), 5, "player.network.hidden must be a list of integers"),
     (("player", "network", "hidden"), [200000, 5], "hidden must have entries >= 1 and <= 4096"),
     (("player", "reinforcement", "method"), "bogus", "method must be one of"),

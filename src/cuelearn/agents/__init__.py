@@ -5,14 +5,13 @@
 * ``network_player``: ``NetworkPlayer``, the paper's network that plays and learns.
 * ``loader``: ``load_player(spec)``, the one way commands build players.
 * ``config``: the typed configurations (``NetworkPlayerConfig`` and its sections).
-* ``network``: the MLP and its back-propagation (``Learner``; imports torch).
+* ``network``: the paper's MLP and its back-propagation, compiled (``Learner``).
 * ``exploration``: Gaussian shot noise from rank and confidence (``Exploration``).
 * ``expert``: the paper's expert (``Expert``).
 * ``reinforcement``: positive / negative / negative-neutral (``Reinforcement``).
 * ``run_folder``: a run's files (``RunFolder``); ``checkpoint``: safetensors + JSON.
 
-Importing this package does not import torch; ``NetworkPlayer`` and
-``Learner`` load it on first use.
+``NetworkPlayer`` and ``Learner`` load on first use (they compile the network's loops).
 """
 
 from .config import METHODS, NetworkPlayerConfig

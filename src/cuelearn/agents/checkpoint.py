@@ -120,15 +120,9 @@ def read_safetensors(path: str | os.PathLike, *, what: str = "file") -> tuple[di
     return tensors, meta
 
 
-def _to_numpy(t) -> np.ndarray:
-    if hasattr(t, "detach"):
-        t = t.detach().cpu().numpy()
-    return np.ascontiguousarray(t)
-
-
 def _serialise(tensors: dict[str, Any], metadata: dict[str, str]) -> bytes:
     from safetensors.numpy import save as st_save
-    return st_save({k: _to_numpy(v) for k, v in tensors.items()}, metadata=metadata)
+    return st_save({k: np.ascontiguousarray(v) for k, v in tensors.items()}, metadata=metadata)
 
 
 def _parse_config(meta: dict[str, str], fmt: str, p: Path, what: str, key: str) -> dict:
@@ -159,8 +153,6 @@ def save_weights(path: str | os.PathLike, learner, info: dict | None = None) -> 
 
 def load_weights(path: str | os.PathLike):
     """(Learner, config) from a weights file or a run folder; ValueError if it is not one."""
-    import torch
-
     from .network import Learner, NetworkConfig
 
     p = weights_path(path)
@@ -171,7 +163,7 @@ def load_weights(path: str | os.PathLike):
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"weights file {p} has an invalid network config ({exc})") from None
     learner = Learner(net_cfg)
-    learner.load_tensors({k: torch.from_numpy(np.array(v)) for k, v in arrays.items()}, source=f"weights file {p}")
+    learner.load_tensors(arrays, source=f"weights file {p}")
     return learner, cfg
 
 

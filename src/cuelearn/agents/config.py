@@ -1,4 +1,4 @@
-"""The typed configurations of the players (no torch import here).
+"""The typed configurations of the players (cheap to import: the command-line parser reads them).
 
 A learning network player is built from one ``NetworkPlayerConfig``:
 

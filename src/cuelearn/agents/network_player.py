@@ -5,10 +5,9 @@
 reinforcement (``reinforcement.Reinforcement``: scheme, replay, mirrors and
 the expert), all built from one ``config.NetworkPlayerConfig``.
 
-* ``act``: the network's output for the batch (learning: one batched forward
-  pass; playing: row by row, so that a game plays the same in any batch); the
-  shot played is drawn about it (its mean shot, left in ``last``) with the
-  spread of the rank and the confidence.
+* ``act``: the network's output for the batch (computed row by row, so a
+  game plays the same in any batch); the shot played is drawn about it (its
+  mean shot, left in ``last``) with the spread of the rank and the confidence.
 * Learning (``learning=True``, training and ``player-node --learn``): one
   confidence, the learner's; ``observe`` learns the B shots **one at a time,
   in table order** (one back-propagation step per target, then the
@@ -70,8 +69,7 @@ class NetworkPlayer(Player):
             replay_rng = np.random.default_rng(None if seed is None else [int(seed), 0xEE])
             self.reinforcement = Reinforcement.from_config(learner, config, rng=replay_rng)
         self.needs_balls = self.learning and config.reinforcement.method != "positive"
-        # playing, the forward pass runs row by row (Learner.predict_rows); learning, batched
-        self.batch_invariant = not self.learning
+
         self.shots = int(shots)  # shots learned from, over the player's whole life
         self._start_confidence = float(confidence)
         self._table_confidence = np.zeros(0)
@@ -127,7 +125,7 @@ class NetworkPlayer(Player):
         return t
 
     def act(self, obs, balls, rng, tables=None):
-        means = self.learner.predict(obs) if self.learning else self.learner.predict_rows(obs)
+        means = self.learner.predict(obs)
         mp, ma = decode_actions(means, self.action)
         confidence = None  # the player's one confidence (learning; greedy play ignores it)
         if not self.learning and not self.greedy:
@@ -164,7 +162,7 @@ class NetworkPlayer(Player):
     # ------------------------------------------------------------ state
     def state_dict(self) -> tuple[dict[str, np.ndarray], dict]:
         """(named tensors, JSON state): everything ``load_state_dict`` needs to go on learning exactly."""
-        tensors = {k: v.numpy() for k, v in self.learner.tensors().items()}
+        tensors = self.learner.tensors()
         state = {"updates": self.learner.updates, "confidence": self.exploration.confidence, "shots": self.shots}
         if self.reinforcement is not None:
             r = self.reinforcement
@@ -174,10 +172,8 @@ class NetworkPlayer(Player):
         return tensors, state
 
     def load_state_dict(self, tensors: dict[str, np.ndarray], state: dict, *, source: str = "checkpoint") -> None:
-        import torch
-
-        self.learner.load_tensors({k: torch.from_numpy(np.array(v)) for k, v in tensors.items()
-                                   if k.startswith(("model.", "momentum."))}, source=source)
+        self.learner.load_tensors({k: v for k, v in tensors.items() if k.startswith(("model.", "momentum."))},
+                                  source=source)
         self.learner.updates = int(state["updates"])
         self.exploration.confidence = float(state["confidence"])
         self.shots = int(state["shots"])

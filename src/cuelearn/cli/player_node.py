@@ -74,12 +74,6 @@ def run(args: argparse.Namespace) -> int:
                            tables=len(tables), table=args.table)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    if hasattr(brain.player, "learner"):
-        # The paper's network is tiny: one shot's forward pass or back-propagation step is far
-        # faster on one thread than spread over several that fight the sim nodes for the cores.
-        import torch
-
-        torch.set_num_threads(1)
     stop = install_stop_handlers()
     log.info("playing table%s %s with %s (%s)", "s" if len(tables) > 1 else "", ",".join(tables),
              brain.describe(), conf.describe())

@@ -13,9 +13,9 @@ identical to N single ``PoolEnv`` in a ``SyncVectorEnv`` with the same seeds
 (``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, as Gymnasium does);
 ``tests/test_env.py`` checks it.
 
-Why arrays: a turn is about 30 µs of physics per table on two cores, and
-handling each table's result as Python objects (a ``ShotResult``, a
-``TurnOutcome``, an info dict) cost more than that. So the tables live in
+Why arrays: handling each table's result as Python objects (a
+``ShotResult``, a ``TurnOutcome``, an info dict) cost more than the physics
+of the turn itself (docs/benchmarks.md). So the tables live in
 stacked arrays (positions (N, 16, 2), velocities, spins, motion codes,
 pockets; shots and scores (N,)), which go to ``simulate_batch`` and the rules
 kernel as they are, and the infos are built as arrays directly, with the

@@ -62,7 +62,6 @@ class TrainConfig:
                          choices=LAYOUT_NAMES)
     max_shots: int = option(300, "shot limit of a game", lo=1, hi=100_000)
     checkpoint_every: int = option(500, "shots between checkpoints", lo=1, hi=10 ** 10)
-    torch_threads: int = option(1, "threads PyTorch may use", lo=1, hi=64)
     player: NetworkPlayerConfig = option(default_factory=NetworkPlayerConfig)
 
     def __post_init__(self) -> None:
@@ -208,12 +207,9 @@ class Trainer:
         self.folder.close()
 
     def _build(self) -> None:
-        import torch
-
         from ..agents.network_player import NetworkPlayer
 
         c = self.config
-        torch.set_num_threads(int(c.torch_threads))
         self.env = make_vector_env(c.num_envs, c.player.observation, c.player.action, c.player.table, c.max_shots,
                                    c.layout, c.player.max_speed)
         self.tables = self.env.unwrapped
