@@ -15,7 +15,9 @@ docs/physics.md), the direction the white is sent.
 
 Decoding for the env (``ActionEncoding.decode_batch``): a NaN or infinite
 component raises ``ValueError``; components outside [0, 1] are clipped and
-the clip is reported.
+the clip is reported. ``symmetric=True`` gives the same encoding on [-1, 1]
+(``x -> (x + 1) / 2`` first), the normalised box that libraries such as
+Stable-Baselines3 ask for.
 """
 
 from __future__ import annotations
@@ -67,16 +69,20 @@ class ActionEncoding:
     """The env's side of an action encoding: its Gymnasium space and the
     decoding of actions into (power, angle in radians), row by row."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, symmetric: bool = False):
         self.size = action_size(name)
         self.name = name
-        self.space = spaces.Box(0.0, 1.0, (self.size,), np.float32)
+        self.symmetric = bool(symmetric)
+        lo = -1.0 if self.symmetric else 0.0
+        self.space = spaces.Box(lo, 1.0, (self.size,), np.float32)
 
     def _decode_row(self, row: list[float]) -> tuple[float, float, bool]:
         # Plain floats and math.atan2, one row at a time, for the single env
         # and the vector env alike: numpy may vectorise transcendental
         # functions differently for different batch sizes, and a vector env
         # must decode bit-identically to the single env.
+        if self.symmetric:
+            row = [(v + 1.0) * 0.5 for v in row]
         clipped = False
         for v in row:
             if not math.isfinite(v):
@@ -115,4 +121,5 @@ class ActionEncoding:
 
     def encode(self, power: float, angle: float) -> np.ndarray:
         """The action (float32) that decodes to ``power`` and ``angle`` (radians)."""
-        return encode_shots([power], [angle], self.name)[0].astype(np.float32)
+        a = encode_shots([power], [angle], self.name)[0]
+        return (2.0 * a - 1.0 if self.symmetric else a).astype(np.float32)

@@ -7,6 +7,8 @@ Observations (chosen by name):
 * ``positions``: ``(x, y, potted)`` for all 16 balls in ``BALL_IDS`` order
   (white first, then ``r1``..``r15``): 48 float32 values.
 * ``gray``: the paper's grayscale top view, (128, 256) uint8, ``Box(0, 255)``.
+* ``gray-hwc``: the same with a channel axis, (128, 256, 1): what image
+  policies of other libraries (Stable-Baselines3's ``CnnPolicy``) expect.
 * ``bgr``: the paper's top view, (128, 256, 3) uint8 BGR, ``Box(0, 255)``.
 
 Positions are normalised to [0, 1]: ``x / table width``, ``y / table
@@ -29,7 +31,8 @@ from ..render import TopView
 
 __all__ = ["OBSERVATIONS", "ObservationEncoding", "observation_size"]
 
-OBSERVATIONS: tuple[str, ...] = ("tuples", "positions", "gray", "bgr")
+OBSERVATIONS: tuple[str, ...] = ("tuples", "positions", "gray", "bgr", "gray-hwc")
+_GRAY = ("gray", "gray-hwc")
 
 
 @njit(cache=True)
@@ -79,7 +82,8 @@ class ObservationEncoding:
             self.space = spaces.Box(0.0, 1.0, (len(BALL_IDS) * 3,), np.float32)
         else:
             self.view = TopView(self.table)
-            shape = (self.view.height, self.view.width) + ((3,) if name == "bgr" else ())
+            channels = {"bgr": (3,), "gray-hwc": (1,)}.get(name, ())
+            shape = (self.view.height, self.view.width) + channels
             self.space = spaces.Box(0, 255, shape, np.uint8)
 
     def encode_batch(self, pos: np.ndarray, motion: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -95,8 +99,8 @@ class ObservationEncoding:
 
         for b in range(B):
             st = BallState(BALL_IDS, pos[b], np.zeros_like(pos[b]), np.zeros((pos.shape[1], 3)), motion[b])
-            if self.name == "gray":
-                self.view.render_gray(st, out=out[b])
+            if self.name in _GRAY:
+                self.view.render_gray(st, out=out[b].reshape(self.space.shape[:2]))
             else:
                 self.view.render(st, out=out[b])
         return out
@@ -106,7 +110,9 @@ class ObservationEncoding:
         if state.ids != BALL_IDS:
             raise ValueError("the observation encodings need the game's 16 balls in BALL_IDS order")
         if self.view is not None:
-            return self.view.render_gray(state) if self.name == "gray" else self.view.render(state)
+            if self.name in _GRAY:
+                return self.view.render_gray(state).reshape(self.space.shape)
+            return self.view.render(state)
         return self.encode_batch(state.pos[None], state.motion[None])[0]
 
 

@@ -19,7 +19,7 @@ The encodings (``observations``, ``actions``) mirror as follows:
 * ``tuples`` (per red ``x_r, y_r, potted, x_w, y_w``, positions normalised to
   [0, 1]) and ``positions`` (per ball ``x, y, potted``): ``x -> 1 - x``,
   ``y -> 1 - y`` for the balls on the table; a potted ball keeps (0, 0).
-* ``gray`` / ``bgr`` top views: the image's rows run along ``x`` and its
+* ``gray`` / ``gray-hwc`` / ``bgr`` top views: the image's rows run along ``x`` and its
   columns along ``y`` on a centred table, so the mirrors flip rows / columns.
 * ``vector`` actions ``(power, o2, o3)``, ``angle = atan2(2 o3 - 1, 2 o2 - 1)``:
   ``o2 -> 1 - o2`` (x mirror), ``o3 -> 1 - o3`` (y mirror).
@@ -54,7 +54,7 @@ def mirror_observations(obs: np.ndarray, encoding: str, flip_x: bool, flip_y: bo
             mask = on if c in (0, 1) else np.ones_like(on)
             rows[:, :, c] = np.where(mask, 1 - rows[:, :, c], rows[:, :, c])
         return rows.reshape(o.shape)
-    if encoding in ("gray", "bgr"):
+    if encoding in ("gray", "bgr", "gray-hwc"):
         if flip_x:
             o = o[:, ::-1]
         if flip_y:

@@ -81,7 +81,7 @@ class PoolEnv(gym.Env):
 
     def __init__(self, observation: str = "tuples", action: str = "vector", table: str = "pool-7ft",
                  max_shots: int = 300, layout="rack", render_mode: str | None = None, max_speed: float = 6.0,
-                 render_width: int = 512):
+                 render_width: int = 512, symmetric_actions: bool = False):
         if observation not in OBSERVATIONS:
             raise ValueError(f"unknown observation {observation!r}; choose one of {', '.join(OBSERVATIONS)}")
         if action not in ACTIONS:
@@ -93,7 +93,7 @@ class PoolEnv(gym.Env):
         self.layout = layout if (isinstance(layout, str) and layout in LAYOUT_NAMES) \
             else layout_from_spec(layout, self.game.table)
         self.obs_encoding = ObservationEncoding(observation, self.game.table)
-        self.act_encoding = ActionEncoding(action)
+        self.act_encoding = ActionEncoding(action, symmetric=symmetric_actions)
         self.observation_space = self.obs_encoding.space
         self.action_space = self.act_encoding.space
         self.render_mode = render_mode

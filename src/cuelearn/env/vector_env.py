@@ -82,7 +82,7 @@ class PoolVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, observation: str = "tuples", action: str = "vector",
                  table: str = "pool-7ft", max_shots: int = 300, layout="rack", render_mode: str | None = None,
-                 max_speed: float = 6.0, render_width: int = 512):
+                 max_speed: float = 6.0, render_width: int = 512, symmetric_actions: bool = False):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         if observation not in OBSERVATIONS:
@@ -104,7 +104,7 @@ class PoolVectorEnv(VectorEnv):
         self.layout = layout if (isinstance(layout, str) and layout in LAYOUT_NAMES) \
             else layout_from_spec(layout, self.table)
         self.obs_encoding = ObservationEncoding(observation, self.table)
-        self.act_encoding = ActionEncoding(action)
+        self.act_encoding = ActionEncoding(action, symmetric=symmetric_actions)
         self.single_observation_space = self.obs_encoding.space
         self.single_action_space = self.act_encoding.space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
