@@ -1,0 +1,177 @@
+"""Execution noise: the one model of how a player's intended shot is played.
+
+The computer-pool tournament model (ICGA Computer Olympiad, FastFiz): each of
+the five strike parameters is played with independent Gaussian noise,
+
+======================  ==================  =========================
+parameter               sigma per rank      here
+======================  ==================  =========================
+phi (cue angle)         0.125 deg           ``SIGMA_PHI`` (rad)
+theta (cue elevation)   0.1 deg             ``SIGMA_THETA_DEG`` (deg)
+V (cue speed)           0.075 m/s           ``SIGMA_V`` (m/s)
+a, b (tip offsets)      0.5 mm              ``SIGMA_TIP`` (ball radii)
+======================  ==================  =========================
+
+and one magnitude, the rank, multiplies all five (rank 0: noiseless; the
+2011 tournament's "low" noise is 1, "high" 5). Shots are written as the game
+takes them: ``power = V0 / max_speed`` in [0, 1], ``angle`` in radians,
+``theta`` in degrees, ``a`` and ``b`` in ball radii.
+
+``ExecutionNoise(rank).perturb(rng, power, angle, theta, a, b)`` plays a
+batch of intended shots; components left out (None) are not perturbed (a
+centre-ball action of the env's ``vector`` encoding carries only power and
+angle). Boundaries: power is folded back into [0, 1] by reflection (as
+``agents.exploration`` does), the angle taken mod 2 pi, theta reflected at 0
+and clipped below 90 deg, and a tip offset pushed off the ball is pulled back
+radially inside ``max_tip``.
+
+Random numbers: ``rng`` is either one ``numpy.random.Generator`` for the
+whole batch, used for the rows in table order, or a sequence of Generators,
+one per row (table), so that a table's shots do not depend on which tables
+share its batch. :func:`generator_for` is the one place that maps a row to its
+generator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence, Union
+
+import numpy as np
+
+__all__ = ["SIGMA_PHI", "SIGMA_PHI_DEG", "SIGMA_THETA_DEG", "SIGMA_V", "SIGMA_TIP_M", "SIGMA_TIP", "BALL_RADIUS",
+           "ExecutionNoise", "generator_for", "check_rng", "RngLike"]
+
+SIGMA_PHI_DEG = 0.125                   # deg, cue angle, per rank unit
+SIGMA_PHI = math.radians(SIGMA_PHI_DEG)  # the same in radians
+SIGMA_THETA_DEG = 0.1                   # deg, cue elevation, per rank unit
+SIGMA_V = 0.075                         # m/s, cue speed, per rank unit
+SIGMA_TIP_M = 0.0005                    # m, tip offsets a and b, per rank unit
+BALL_RADIUS = 0.028575                  # m, the pool ball (physics.BallParams.R)
+SIGMA_TIP = SIGMA_TIP_M / BALL_RADIUS   # ball radii (0.0175)
+
+RngLike = Union[np.random.Generator, Sequence[np.random.Generator]]
+
+
+def check_rng(rng, n: int) -> None:
+    """ValueError unless ``rng`` is a Generator or a sequence of ``n`` Generators."""
+    if isinstance(rng, np.random.Generator):
+        return
+    try:
+        k = len(rng)
+    except TypeError:
+        raise ValueError(f"rng must be a numpy Generator or a sequence of Generators, got {type(rng).__name__}") \
+            from None
+    if k != n:
+        raise ValueError(f"rng holds {k} generators but the batch has {n} tables; give one per table")
+    for g in rng:
+        if not isinstance(g, np.random.Generator):
+            raise ValueError(f"rng must hold numpy Generators, got a {type(g).__name__}")
+
+
+def generator_for(rng: RngLike, row: int) -> np.random.Generator:
+    """The generator that row ``row`` of a batch draws from: ``rng`` itself when
+    it is one Generator (shared by the rows, which draw in table order),
+    else ``rng[row]``."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    return rng[row]
+
+
+def _reflect01(x: np.ndarray) -> np.ndarray:
+    y = np.mod(x, 2.0)
+    return np.where(y > 1.0, 2.0 - y, y)
+
+
+@dataclass(frozen=True)
+class ExecutionNoise:
+    """Tournament execution noise of magnitude ``rank`` (see the module docstring).
+
+    max_speed: cue speed (m/s) at power 1, which turns sigma_V into a power
+    spread. max_tip: the largest tip offset sqrt(a^2 + b^2) a noisy strike may
+    reach (ball radii; the physics refuses 1).
+    """
+
+    rank: float = 1.0
+    max_speed: float = 6.0
+    max_tip: float = 0.95
+    max_theta: float = 89.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.rank, (int, float)) and math.isfinite(self.rank) and self.rank >= 0):
+            raise ValueError(f"noise rank must be a finite number >= 0, got {self.rank!r}")
+        if not (math.isfinite(self.max_speed) and self.max_speed > 0):
+            raise ValueError(f"max_speed must be a positive number of m/s, got {self.max_speed!r}")
+        if not 0.0 < self.max_tip < 1.0:
+            raise ValueError(f"max_tip must lie in (0, 1) ball radii, got {self.max_tip!r}")
+
+    # the spreads at this rank
+    @property
+    def sigma_power(self) -> float:
+        return self.rank * SIGMA_V / self.max_speed
+
+    @property
+    def sigma_angle(self) -> float:
+        """rad"""
+        return self.rank * SIGMA_PHI
+
+    @property
+    def sigma_theta(self) -> float:
+        """deg"""
+        return self.rank * SIGMA_THETA_DEG
+
+    @property
+    def sigma_tip(self) -> float:
+        """ball radii"""
+        return self.rank * SIGMA_TIP
+
+    def sigmas(self) -> dict[str, float]:
+        return {"power": self.sigma_power, "angle": self.sigma_angle, "theta": self.sigma_theta,
+                "a": self.sigma_tip, "b": self.sigma_tip}
+
+    def standard_normals(self, rng: RngLike, n: int, k: int) -> np.ndarray:
+        """(n, k) standard normals, row i drawn from ``generator_for(rng, i)``
+        (one Generator: the rows in order, which is one draw of n * k)."""
+        check_rng(rng, n)
+        if isinstance(rng, np.random.Generator):
+            return rng.standard_normal((n, k))
+        out = np.empty((n, k))
+        for i in range(n):
+            out[i] = rng[i].standard_normal(k)
+        return out
+
+    def apply(self, z: np.ndarray, power, angle, theta=None, a=None, b=None):
+        """The shots perturbed by given standard normals ``z`` (n, k): columns
+        power, angle, then theta, a, b when given (k = 2 or 5). Returns the
+        tuple (power, angle, theta, a, b), None where not given."""
+        p = np.asarray(power, dtype=np.float64).reshape(-1)
+        ang = np.asarray(angle, dtype=np.float64).reshape(-1)
+        z = np.asarray(z, dtype=np.float64).reshape(p.shape[0], -1)
+        p2 = _reflect01(p + self.sigma_power * z[:, 0])
+        a2 = np.mod(ang + self.sigma_angle * z[:, 1], 2.0 * math.pi)
+        spin = theta is not None or a is not None or b is not None
+        if not spin:
+            return p2, a2, None, None, None
+        if z.shape[1] < 5:
+            raise ValueError("perturbing theta, a and b needs five normals per shot")
+        n = p.shape[0]
+        th = np.zeros(n) if theta is None else np.broadcast_to(np.asarray(theta, dtype=np.float64), (n,))
+        ta = np.zeros(n) if a is None else np.broadcast_to(np.asarray(a, dtype=np.float64), (n,))
+        tb = np.zeros(n) if b is None else np.broadcast_to(np.asarray(b, dtype=np.float64), (n,))
+        th2 = np.minimum(np.abs(th + self.sigma_theta * z[:, 2]), self.max_theta)
+        ta2 = ta + self.sigma_tip * z[:, 3]
+        tb2 = tb + self.sigma_tip * z[:, 4]
+        r = np.hypot(ta2, tb2)
+        scale = np.where(r > self.max_tip, self.max_tip / np.maximum(r, 1e-300), 1.0)
+        return p2, a2, th2, ta2 * scale, tb2 * scale
+
+    def perturb(self, rng: RngLike, power, angle, theta=None, a=None, b=None):
+        """Play the intended shots (B,) with this noise: returns (power, angle,
+        theta, a, b), each perturbed when given and None when left out. Row i
+        draws its normals (2, or 5 with any of theta, a, b) from
+        ``generator_for(rng, i)``."""
+        p = np.asarray(power, dtype=np.float64).reshape(-1)
+        k = 5 if (theta is not None or a is not None or b is not None) else 2
+        z = self.standard_normals(rng, p.shape[0], k)
+        return self.apply(z, p, angle, theta, a, b)

@@ -1,0 +1,16 @@
+"""The shot planner: the paper's "better expert system" on the batch simulator.
+
+* ``config``: ``PlannerConfig``, every knob (typed, validated, with help).
+* ``geometry``: pocket windows, ghost balls, clear paths, success estimates
+  and position values (numba).
+* ``search``: the stages of a decision, each one ``simulate_batch`` call for
+  every table: simulated acceptance windows, throw correction, nominal
+  outcomes, noise samples (``Planner``, ``Plan``).
+* ``player``: ``PlannerPlayer`` (``act``, ``plan``, ``execute``, ``teach``).
+"""
+
+from .config import PlannerConfig
+from .player import PlannerPlayer, Shots
+from .search import KIND_NAMES, Plan, Planner
+
+__all__ = ["PlannerConfig", "PlannerPlayer", "Planner", "Plan", "Shots", "KIND_NAMES"]

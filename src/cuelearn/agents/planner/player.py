@@ -1,0 +1,113 @@
+"""``PlannerPlayer``: the shot planner as a player of the env (``act``), for
+whole strikes (``plan`` / ``execute``) and as a cheap teacher (``teach``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..actions import encode_shots
+from ..expert import Balls
+from ..noise import ExecutionNoise, RngLike, check_rng
+from ..players import Player
+from .config import PlannerConfig
+from .search import Plan, Planner
+
+__all__ = ["PlannerPlayer", "Shots"]
+
+
+@dataclass
+class Shots:
+    """Strikes for a batch of tables: power in [0, 1] (V0 / max_speed), angle
+    (rad, the direction the white is sent), theta (deg), a, b (ball radii)."""
+
+    power: np.ndarray
+    angle: np.ndarray
+    theta: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+
+    def strikes(self, max_speed: float = 6.0) -> np.ndarray:
+        """(B, 5) rows V0, phi (deg), theta, a, b for ``simulate_batch``."""
+        return np.stack([self.power * max_speed, np.degrees(self.angle) % 360.0, self.theta, self.a, self.b], axis=1)
+
+
+class PlannerPlayer(Player):
+    """The planner (``cuelearn.agents.planner``) as a player.
+
+    ``PlannerPlayer(PlannerConfig(rank=1))`` or ``PlannerPlayer(rank=1, spin=True)``.
+
+    * ``act(obs, balls, rng)``: the env's actions, the planned shots played
+      with the execution noise of the planner's rank (power and angle: the
+      env's ``vector`` action strikes the white in its centre).
+    * ``plan(balls_list, rng) -> Plan``: the intended shots (no execution
+      noise), arrays power, angle, theta, a, b (and what the planner expected).
+    * ``execute(balls_list, rng) -> Shots``: the planned shots played with the
+      noise (theta, a and b perturbed too with ``spin`` or ``tip_noise``).
+    * ``teach(balls_list) -> actions``: teacher mode (geometry and one
+      refinement pass), the env's actions without noise.
+
+    ``rng``: one Generator for the batch or one per table
+    (``noise.generator_for``).
+    """
+
+    needs_balls = True
+
+    def __init__(self, config: PlannerConfig | None = None, *, action_encoding: str = "vector", name: str | None = None,
+                 **settings):
+        if config is None:
+            config = PlannerConfig.from_mapping(settings)
+        elif settings:
+            config = PlannerConfig.from_mapping({**config.to_dict(), **settings})
+        self.config = config
+        self.action_encoding = action_encoding
+        self.name = name or _name(config)
+        self.planner = Planner(config)
+        self.noise = ExecutionNoise(config.rank, config.max_speed)
+        self.last_plan: Plan | None = None
+        self._teacher = None
+
+    def plan(self, balls_list: Sequence[Balls], rng: RngLike) -> Plan:
+        if len(balls_list) == 0:
+            raise ValueError("the planner needs the ball positions of at least one table")
+        p = self.planner.plan(list(balls_list), rng)
+        self.last_plan = p
+        return p
+
+    def execute(self, balls_list: Sequence[Balls], rng: RngLike) -> Shots:
+        """Plan, then play each table's shot with the execution noise (each
+        row's normals from its own generator, after its planning draws)."""
+        p = self.plan(balls_list, rng)
+        if self.config.spin or self.config.tip_noise:
+            out = self.noise.perturb(rng, p.power, p.angle, p.theta, p.a, p.b)
+        else:
+            pw, an, _, _, _ = self.noise.perturb(rng, p.power, p.angle)
+            out = (pw, an, p.theta.copy(), p.a.copy(), p.b.copy())
+        return Shots(*out)
+
+    def act(self, obs, balls, rng):
+        if balls is None:
+            raise ValueError("the planner player needs the ball positions of every table")
+        if self.config.spin or self.config.tip_noise:
+            raise ValueError("a planner with spin or tip_noise plays whole strikes (theta, a, b), which the env's "
+                             f"{self.action_encoding!r} action cannot carry; use execute() and play the strike")
+        check_rng(rng, len(balls))
+        s = self.execute(balls, rng)
+        return encode_shots(s.power, s.angle, self.action_encoding)
+
+    def teach(self, balls_list: Sequence[Balls]) -> np.ndarray:
+        """Teacher mode: the env's actions (no noise) from geometry and one
+        refinement pass; the same whatever this player's ``teacher`` setting."""
+        if self._teacher is None:
+            cfg = PlannerConfig.from_mapping({**self.config.to_dict(), "teacher": True})
+            self._teacher = Planner(cfg)
+        p = self._teacher.plan(list(balls_list), np.random.default_rng(0))
+        return encode_shots(p.power, p.angle, self.action_encoding)
+
+
+def _name(cfg: PlannerConfig) -> str:
+    extra = ",teacher" if cfg.teacher else ""
+    extra += ",spin" if cfg.spin else ""
+    return f"planner:rank={cfg.rank:g}{extra}"

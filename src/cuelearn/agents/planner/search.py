@@ -1,0 +1,852 @@
+"""The planner's search: candidates from geometry, refinement and scoring by
+simulation, every stage one ``simulate_batch`` call for all tables together.
+
+Per decision, for each table:
+
+1. **Geometry** (``geometry``): every red into every pocket, with its
+   geometric pocket window, ghost ball, cut, distances, clear paths and a
+   success estimate; the best ``candidates`` are kept.
+2. **Acceptance window by simulation**: the red alone is launched from its
+   place, at the speed the shot gives it, in directions across the pocket;
+   bisection finds the edges of the run of directions that pot (jaw rattles
+   included, which the geometry leaves out). The aim is the window's middle;
+   its half-width is the shot's tolerance.
+3. **Throw correction** (open table: the white and the red alone on a cloth
+   without cushions or pockets, so the red's direction can be read off its
+   final position): for each candidate and cue speed, secant steps on the cue
+   angle until the red leaves along the aim. This removes throw (the
+   ball-ball friction of the physics) and any other deviation of the contact
+   from the ghost-ball line. Rows whose red would not reach the pocket are
+   dropped.
+4. **Nominal outcome** (full table): each (candidate, speed) is simulated;
+   reward by the game's rules, the value of the position the white is left
+   in (``position_values``: the best next pot's estimate), the white-potted
+   risk. With the geometric success estimate this is the shot's prior score.
+5. **Noise samples** (full table): the best ``finalists`` are each played
+   ``noise_samples`` times under the execution noise of the planner's rank
+   (antithetic pairs) and scored by the mean of reward + position; the mean
+   is blended with the prior (``prior_weight`` samples' worth). The best
+   score is played.
+
+Safety shots (hit a red, the position scored as ever) join when no pot looks
+likely, and one-cushion banks (red off a rail) and kicks (white off a rail)
+when even less does; their cue angles come from a small grid around the
+mirror-image aim, simulated on the full table.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ...physics import POCKETED, SLIDING, STATIONARY, BallState, Table, get_table, simulate_batch
+from ...physics.params import BallParams, CueParams
+from ..noise import ExecutionNoise, check_rng, generator_for
+from . import geometry as geo
+from .config import PlannerConfig
+
+__all__ = ["Planner", "Plan", "KIND_NAMES"]
+
+KIND_DIRECT, KIND_SAFETY, KIND_BANK, KIND_KICK, KIND_FALLBACK = range(5)
+KIND_NAMES = ("pot", "safety", "bank", "kick", "fallback")
+
+N_BALLS = 16  # white + 15 reds, the game's BALL_IDS order
+_IDS = ("white",) + tuple(f"r{i}" for i in range(1, 16))
+
+_P = BallParams()
+_CUE = CueParams()
+MU_S_G = _P.u_s * _P.g
+MU_R_G = _P.u_r * _P.g
+BALL_SPEED = 2.0 / (1.0 + _P.m / _CUE.M)  # ball speed per unit cue speed (centre hit)
+RED_SHARE = 0.5 * (1.0 + _P.e_b)           # the red's share of the normal speed at a full hit
+
+
+def _frozen(rows, c):
+    a = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, c))
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class TableModel:
+    """What the planner needs of a table, built once per table."""
+
+    table: Table
+    open_table: Table
+    plines: np.ndarray
+    npl: np.ndarray
+    pcirc: np.ndarray
+    npc: np.ndarray
+    rails: np.ndarray  # (4, 3): a ball centre bouncing off rail r moves on n . x = c; rows (nx, ny, c)
+    head: np.ndarray   # where the planner assumes a potted white is put back
+
+
+@lru_cache(maxsize=None)
+def table_model(name: str) -> TableModel:
+    t = get_table(name)
+    empty = Table("open", 1000.0, 1000.0, t.cushion_height, _frozen([], 8), (), _frozen([], 3), (),
+                  _frozen([], 4), (), {})
+    pl, npl, pc, npc = geo.pocket_elements(t)
+    R = _P.R
+    rails = np.array([[1.0, 0.0, R], [1.0, 0.0, t.width - R], [0.0, 1.0, R], [0.0, 1.0, t.length - R]])
+    return TableModel(t, empty, pl, npl, pc, npc, rails, np.array([t.width / 2, t.length / 4]))
+
+
+# ---------------------------------------------------------------------- speeds
+
+
+def speed_after(v0, d):
+    """Speed (m/s) of a ball sent off at v0 without spin after d metres (slide, then roll)."""
+    v0 = np.asarray(v0, dtype=np.float64)
+    d = np.asarray(d, dtype=np.float64)
+    slide = 12.0 * v0 * v0 / (49.0 * MU_S_G)
+    s2 = v0 * v0 - 2.0 * MU_S_G * d
+    r2 = (5.0 / 7.0 * v0) ** 2 - 2.0 * MU_R_G * (d - slide)
+    return np.sqrt(np.maximum(0.0, np.where(d <= slide, s2, r2)))
+
+
+def launch_for(v, d):
+    """Launch speed that leaves a ball (no spin) with speed v after d metres."""
+    v = np.asarray(v, dtype=np.float64)
+    d = np.asarray(d, dtype=np.float64)
+    v_slide = np.sqrt(v * v + 2.0 * MU_S_G * d)
+    ok = d <= 12.0 * v_slide ** 2 / (49.0 * MU_S_G)
+    v_roll = np.sqrt((v * v + 2.0 * MU_R_G * d) / (25.0 / 49.0 + 24.0 * _P.u_r / (49.0 * _P.u_s)))
+    return np.where(ok, v_slide, v_roll)
+
+
+def _clear(a, b, others, d):
+    """True when every centre in ``others`` lies at least d from the segment [a, b]."""
+    if others.size == 0:
+        return True
+    seg = b - a
+    L2 = float(seg @ seg)
+    s = np.clip(((others - a) @ seg) / max(L2, 1e-12), 0.0, 1.0)
+    diff = others - (a + s[:, None] * seg)
+    return bool(np.all(diff[:, 0] ** 2 + diff[:, 1] ** 2 >= d * d))
+
+
+def _wrap(a):
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def red_direction(w, phi, p, R=_P.R):
+    """Vectorised ``geometry._red_direction``: (N,) directions, NaN for a miss."""
+    dx, dy = np.cos(phi), np.sin(phi)
+    rx, ry = p[:, 0] - w[:, 0], p[:, 1] - w[:, 1]
+    along = rx * dx + ry * dy
+    b = rx * dy - ry * dx
+    h = 4.0 * R * R - b * b
+    ok = (h > 0) & (along > 0)
+    s = along - np.sqrt(np.maximum(h, 0.0))
+    cx, cy = w[:, 0] + s * dx, w[:, 1] + s * dy
+    out = np.arctan2(p[:, 1] - cy, p[:, 0] - cx)
+    return np.where(ok, out, np.nan)
+
+
+def ghost_angle(w, p, aim, R=_P.R):
+    """Cue angle from w to the ghost ball that sends the red at p along ``aim``,
+    and the gain d(red direction)/d(cue angle) there."""
+    gx = p[:, 0] - 2.0 * R * np.cos(aim)
+    gy = p[:, 1] - 2.0 * R * np.sin(aim)
+    phi = np.arctan2(gy - w[:, 1], gx - w[:, 0])
+    d = 1e-5
+    g = _wrap(red_direction(w, phi + d, p) - red_direction(w, phi - d, p)) / (2 * d)
+    return phi, g
+
+
+# ---------------------------------------------------------------------- rows
+
+
+class Rows:
+    """A structure of arrays: one row per shot considered (any table)."""
+
+    FIELDS = ("tab", "kind", "red", "pocket", "prob", "aim", "half", "gain", "L1", "L2", "coscut",
+              "V0", "phi", "theta", "a", "b", "ok")
+
+    def __init__(self, **cols):
+        n = len(next(iter(cols.values()))) if cols else 0
+        for f in self.FIELDS:
+            v = cols.get(f)
+            if v is None:
+                v = np.zeros(n, dtype=bool if f == "ok" else (np.int64 if f in ("tab", "kind", "red", "pocket")
+                                                              else np.float64))
+                if f == "ok":
+                    v[:] = True
+            setattr(self, f, np.asarray(v))
+
+    def __len__(self):
+        return int(self.tab.shape[0])
+
+    def take(self, idx) -> "Rows":
+        return Rows(**{f: getattr(self, f)[idx] for f in self.FIELDS})
+
+    @staticmethod
+    def concat(parts) -> "Rows":
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return Rows(**{f: np.zeros(0, dtype=np.int64 if f in ("tab", "kind", "red", "pocket") else
+                                       (bool if f == "ok" else np.float64)) for f in Rows.FIELDS})
+        return Rows(**{f: np.concatenate([getattr(p, f) for p in parts]) for f in Rows.FIELDS})
+
+    def strikes(self) -> np.ndarray:
+        return np.stack([self.V0, np.degrees(self.phi) % 360.0, self.theta, self.a, self.b], axis=1)
+
+
+@dataclass
+class Plan:
+    """The planned shots of a batch of tables (intended, before execution
+    noise): power in [0, 1], angle (rad), theta (deg), a, b (ball radii), and
+    per table the score the planner expected, the kind of shot
+    (``KIND_NAMES``), its red (0..14, -1 none) and pocket (-1 none)."""
+
+    power: np.ndarray
+    angle: np.ndarray
+    theta: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    score: np.ndarray
+    kind: np.ndarray
+    red: np.ndarray
+    pocket: np.ndarray
+    timings: dict
+
+    def __len__(self):
+        return int(self.power.shape[0])
+
+
+class Planner:
+    """The search (module docstring) for one ``PlannerConfig``."""
+
+    def __init__(self, config: PlannerConfig):
+        self.cfg = config
+        self.model = table_model(config.table)
+        self.noise = ExecutionNoise(config.rank, config.max_speed)
+        sig_rank = max(config.rank, config.rank_floor)
+        self.sigma_phi = ExecutionNoise(sig_rank, config.max_speed).sigma_angle
+        self.sigma_model = math.radians(config.model_sigma_deg)
+        self.min_cos_cut = math.cos(math.radians(config.max_cut_deg))
+        self.R = _P.R
+        self.R_win = _P.R * config.window_radius_scale
+        self.full_noise = config.spin or config.tip_noise
+
+    # ------------------------------------------------------------------ base
+
+    def _base(self, balls_list):
+        T = len(balls_list)
+        pos = np.zeros((T, N_BALLS, 2))
+        motion = np.zeros((T, N_BALLS), dtype=np.int64)
+        pocket = np.full((T, N_BALLS), -1, dtype=np.int64)
+        on = np.zeros((T, N_BALLS - 1), dtype=bool)
+        for t, b in enumerate(balls_list):
+            if b.reds.shape[0] != N_BALLS - 1:
+                raise ValueError(f"the planner plays the 15-red game; table {t} has {b.reds.shape[0]} red rows")
+            pos[t, 0] = b.white
+            pos[t, 1:] = b.reds
+            on[t] = b.on_table
+            motion[t, 1:][~b.on_table] = POCKETED
+            pocket[t, 1:][~b.on_table] = 0
+        return pos, motion, pocket, on
+
+    def _states(self, base, tab):
+        pos, motion, pocket, _ = base
+        n = tab.shape[0]
+        return BallState(_IDS, pos[tab], np.zeros((n, N_BALLS, 2)), np.zeros((n, N_BALLS, 3)), motion[tab],
+                         pocket[tab])
+
+    # ------------------------------------------------------------------ geometry
+
+    def geometry(self, base):
+        """Windows (T, 15, 6, 3) and shot tables (T, 15, 6, N_COLS)."""
+        pos, _, _, on = base
+        m = self.model
+        T = pos.shape[0]
+        win = np.zeros((T, N_BALLS - 1, 6, 3))
+        tab = np.zeros((T, N_BALLS - 1, 6, geo.N_COLS))
+        for t in range(T):
+            geo.pocket_windows(pos[t, 1:], on[t], m.table.pockets, m.plines, m.npl, m.pcirc, m.npc, self.R_win,
+                               win[t])
+            geo.shot_table(pos[t, 0], pos[t, 1:], on[t], win[t], self.R, m.table.width, m.table.length,
+                           self.sigma_phi, self.sigma_model, self.min_cos_cut, self.cfg.clearance, tab[t])
+        return win, tab
+
+    def direct_candidates(self, base, tab, k):
+        """The best k pots per table by the geometric estimate (prob >= min_prob)."""
+        T = tab.shape[0]
+        parts = []
+        for t in range(T):
+            flat = tab[t].reshape(-1, geo.N_COLS)
+            prob = flat[:, geo.C_PROB]
+            order = np.argsort(-prob, kind="stable")[:k]
+            order = order[prob[order] >= self.cfg.min_prob]
+            if order.size == 0:
+                continue
+            f = flat[order]
+            parts.append(Rows(tab=np.full(order.size, t), kind=np.full(order.size, KIND_DIRECT),
+                              red=order // 6, pocket=order % 6, prob=f[:, geo.C_PROB], aim=f[:, geo.C_AIM],
+                              half=f[:, geo.C_HALF], gain=f[:, geo.C_GAIN], L1=f[:, geo.C_L1], L2=f[:, geo.C_L2],
+                              coscut=f[:, geo.C_COSCUT], phi=f[:, geo.C_PHI]))
+        return Rows.concat(parts)
+
+    # ------------------------------------------------------------------ simulation helpers
+
+    def _red_alone(self, p, direction, speed, t_max):
+        """Launch a lone red from p (N, 2) along direction at speed: pocket index
+        it drops into (-1: none) by t_max."""
+        n = p.shape[0]
+        vel = np.stack([speed * np.cos(direction), speed * np.sin(direction)], axis=1)[:, None, :]
+        st = BallState(("r",), p[:, None, :].copy(), vel, np.zeros((n, 1, 3)),
+                       np.full((n, 1), SLIDING, dtype=np.int64), np.full((n, 1), -1, dtype=np.int64))
+        r = simulate_batch(self.model.table, st, None, -1, validate=False, t_max=float(t_max))
+        return r.state.pocket[:, 0]
+
+    def _open(self, w, p, strikes):
+        """White at w and a red at p alone on a cloth without cushions: the
+        direction the red leaves in and how far it rolls (NaN, 0 when not hit)."""
+        n = w.shape[0]
+        pos = np.stack([w, p], axis=1)
+        st = BallState(("w", "r"), pos, np.zeros((n, 2, 2)), np.zeros((n, 2, 3)),
+                       np.zeros((n, 2), dtype=np.int64), np.full((n, 2), -1, dtype=np.int64))
+        r = simulate_batch(self.model.open_table, st, strikes, 0, validate=False)
+        d = r.state.pos[:, 1] - p
+        travel = np.hypot(d[:, 0], d[:, 1])
+        ang = np.where(travel > 1e-6, np.arctan2(d[:, 1], d[:, 0]), np.nan)
+        return ang, travel
+
+    def _full(self, base, tab, strikes):
+        """Full-table simulation of the rows; returns the outcome arrays."""
+        states = self._states(base, tab)
+        r = simulate_batch(self.model.table, states, strikes, 0, validate=False)
+        return r
+
+    def outcomes(self, base, tab, r, target=None):
+        """(reward, reds potted, white potted, first hit, target potted, next
+        white (S, 2), next reds (S, 15, 2), next on (S, 15)) of simulated rows."""
+        _, motion0, _, _ = base
+        m0 = motion0[tab]
+        m1 = r.state.motion
+        new = (m1 == POCKETED) & (m0 != POCKETED)
+        reds = new[:, 1:].sum(axis=1)
+        white = new[:, 0]
+        hit = r.first_hit >= 1
+        reward = 10.0 * reds - 8.0 * white + 0.5 * ((reds == 0) & hit & ~white)
+        tgt = np.zeros(tab.shape[0], dtype=bool)
+        if target is not None:
+            ok = target >= 0
+            tgt[ok] = new[np.flatnonzero(ok), 1 + target[ok]]
+        wpos = r.state.pos[:, 0].copy()
+        wpos[white] = self.model.head
+        return reward, reds, white, r.first_hit, tgt, wpos, r.state.pos[:, 1:], m1[:, 1:] != POCKETED
+
+    def values(self, base, win, tab, wpos, rpos, ron):
+        pos, _, _, _ = base
+        m = self.model
+        if tab.shape[0] == 0:
+            return np.zeros(0)
+        return geo.position_values(np.ascontiguousarray(wpos), np.ascontiguousarray(rpos), np.ascontiguousarray(ron),
+                                   tab.astype(np.int64), np.ascontiguousarray(pos[:, 1:]), win,
+                                   m.table.pockets, m.plines, m.npl, m.pcirc, m.npc, self.R, self.R_win,
+                                   m.table.width, m.table.length, self.sigma_phi, self.sigma_model,
+                                   self.min_cos_cut, self.cfg.clearance)
+
+    # ------------------------------------------------------------------ stages
+
+    def sim_windows(self, base, rows, speed):
+        """Stage 2: the acceptance window of each direct row by simulation (the
+        red alone at ``speed`` m/s); updates rows.aim / rows.half and drops
+        rows whose aim does not pot."""
+        pos = base[0]
+        n = len(rows)
+        if n == 0:
+            return rows
+        p = pos[rows.tab, 1 + rows.red]
+        q = self.model.table.pockets[rows.pocket]
+        dist = np.hypot(q[:, 0] - p[:, 0], q[:, 1] - p[:, 1])
+        beta = np.arcsin(np.minimum(1.0, q[:, 2] / dist))
+        centre = rows.aim
+        span = 1.6 * beta
+        # time to get there, with margin (the lone red is stopped at t_max)
+        t_max = float(np.max(dist / np.maximum(speed * 0.5, 0.05))) + 0.5
+        t_max = min(t_max, 30.0)
+        dirs = np.concatenate([centre, centre - span, centre + span])
+        pk = self._red_alone(np.concatenate([p, p, p]), dirs, np.concatenate([speed, speed, speed]), t_max)
+        hit = pk == np.concatenate([rows.pocket] * 3)
+        c_ok, lo_out_ok, hi_out_ok = hit[:n], hit[n:2 * n], hit[2 * n:]
+        lo_in, hi_in = centre.copy(), centre.copy()
+        lo_out, hi_out = centre - span, centre + span
+        for _ in range(self.cfg.window_steps):
+            ml = 0.5 * (lo_in + lo_out)
+            mh = 0.5 * (hi_in + hi_out)
+            pk = self._red_alone(np.concatenate([p, p]), np.concatenate([ml, mh]), np.concatenate([speed, speed]),
+                                 t_max)
+            hit = pk == np.concatenate([rows.pocket] * 2)
+            hl, hh = hit[:n], hit[n:]
+            lo_in = np.where(hl, ml, lo_in)
+            lo_out = np.where(hl, lo_out, ml)
+            hi_in = np.where(hh, mh, hi_in)
+            hi_out = np.where(hh, hi_out, mh)
+        lo = np.where(lo_out_ok, lo_out, lo_in)
+        hi = np.where(hi_out_ok, hi_out, hi_in)
+        rows.aim = np.where(c_ok, 0.5 * (lo + hi), rows.aim)
+        rows.half = np.where(c_ok, 0.5 * (hi - lo), rows.half)
+        return rows.take(np.flatnonzero(c_ok))
+
+    def power_grid(self, rows, n_powers):
+        """Rows repeated over cue speeds: from the speed that gets the red to the
+        pocket (with margin) up to max_shot_speed, geometrically spaced."""
+        cfg = self.cfg
+        cos_cut = np.clip(rows.coscut, 0.05, 1.0)
+        v_red = launch_for(np.full(len(rows), 0.3), rows.L2)
+        v_contact = v_red / (RED_SHARE * cos_cut)
+        v0 = launch_for(v_contact, rows.L1)
+        V_min = np.maximum(v0 / BALL_SPEED * 1.15, cfg.min_speed)
+        V_hi = np.maximum(cfg.max_shot_speed, np.minimum(V_min * 1.6, 0.95 * cfg.max_speed))
+        V_min = np.minimum(V_min, 0.95 * cfg.max_speed)
+        if n_powers == 1:
+            f = np.array([0.35])
+        else:
+            f = np.linspace(0.0, 1.0, n_powers)
+        V = V_min[:, None] * (V_hi / V_min)[:, None] ** f[None, :]
+        idx = np.repeat(np.arange(len(rows)), n_powers)
+        out = rows.take(idx)
+        out.V0 = V.reshape(-1)
+        return out
+
+    def red_speed(self, rows):
+        """The red's launch speed (m/s) for each row (centre-ball estimate)."""
+        vc = speed_after(rows.V0 * BALL_SPEED, rows.L1)
+        return RED_SHARE * vc * np.clip(rows.coscut, 0.0, 1.0)
+
+    def refine(self, base, rows, iters):
+        """Stage 3: secant steps on the cue angle (open table) so the red leaves
+        along rows.aim; drops rows whose red does not reach its pocket."""
+        if len(rows) == 0:
+            return rows
+        pos = base[0]
+        w = pos[rows.tab, 0]
+        p = pos[rows.tab, 1 + rows.red]
+        phi0, g = ghost_angle(w, p, rows.aim)
+        rows.gain = np.where(np.isfinite(g), g, rows.gain)
+        st = rows.strikes()
+        st[:, 1] = np.degrees(phi0)
+        ang, travel = self._open(w, p, st)
+        e0 = _wrap(ang - rows.aim)
+        phi_prev, e_prev = phi0, e0
+        phi = phi0
+        g_safe = np.where(np.abs(rows.gain) > 1e-6, rows.gain, -1.0)
+        for it in range(iters):
+            if it == 0:
+                step = e_prev / g_safe
+                phi_new = phi_prev - np.where(np.isfinite(step), step, 0.0)
+            else:
+                de = e_cur - e_prev
+                sec = np.where(np.abs(de) > 1e-12, (phi_cur - phi_prev) / np.where(np.abs(de) > 1e-12, de, 1.0),
+                               1.0 / g_safe)
+                sec = np.where(np.isfinite(sec) & (sec * g_safe > 0), sec, 1.0 / g_safe)
+                phi_new = phi_cur - np.where(np.isfinite(e_cur), e_cur, 0.0) * sec
+                phi_prev, e_prev = phi_cur, e_cur
+            st[:, 1] = np.degrees(phi_new)
+            ang, travel = self._open(w, p, st)
+            e_new = _wrap(ang - rows.aim)
+            phi_cur, e_cur = phi_new, e_new
+            phi = phi_new
+        if iters == 0:
+            e_cur = e0
+        rows.phi = phi
+        ok = np.isfinite(e_cur) & (np.abs(e_cur) < np.maximum(rows.half, 1e-3)) & (travel > rows.L2 + 0.03)
+        return rows.take(np.flatnonzero(ok))
+
+    def safeties(self, base, tables):
+        """Safety rows for ``tables``: the white sent at a red it can reach
+        straight, full ball and half ball either side, at two speeds."""
+        pos, _, _, on = base
+        R = self.R
+        parts = []
+        for t in tables:
+            w = pos[t, 0]
+            idx = np.flatnonzero(on[t])
+            if idx.size == 0:
+                continue
+            reds = pos[t, 1 + idx]
+            d = np.hypot(reds[:, 0] - w[0], reds[:, 1] - w[1])
+            good = []
+            for jj in np.argsort(d):
+                j = idx[jj]
+                u = (pos[t, 1 + j] - w) / max(d[jj], 1e-9)
+                contact = pos[t, 1 + j] - 2 * R * u
+                others = np.delete(reds, jj, axis=0)
+                if others.size:
+                    seg = contact - w
+                    L2 = float(seg @ seg)
+                    s = np.clip(((others - w) @ seg) / max(L2, 1e-12), 0, 1)
+                    dist = np.hypot(*(others - (w + s[:, None] * seg)).T)
+                    if np.any(dist < 2 * R + self.cfg.clearance):
+                        continue
+                good.append((j, math.atan2(u[1], u[0]), float(d[jj])))
+                if len(good) >= self.cfg.safeties:
+                    break
+            for j, phi, dd in good:
+                half = math.asin(min(1.0, R / max(dd, 2 * R)))  # a half-ball hit
+                for off in (0.0, -half, half):
+                    for V in (0.8, 1.6):
+                        parts.append((t, j, phi + off, V, dd))
+        if not parts:
+            return Rows.concat([])
+        a = np.array(parts)
+        n = a.shape[0]
+        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_SAFETY), red=a[:, 1].astype(np.int64),
+                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3], L1=a[:, 4])
+
+    def banks(self, base, tables):
+        """One-rail banks: the red sent at its pocket's mirror image in a rail
+        line (the line its centre bounces on), the bounce point on the rail
+        away from the pockets, the white's and the red's paths clear; the
+        cheapest ``kicks`` per table by path length and cut."""
+        pos, _, _, on = base
+        R = self.R
+        m = self.model
+        W, L = m.table.width, m.table.length
+        pockets = m.table.pockets
+        rows = []
+        for t in tables:
+            w = pos[t, 0]
+            cands = []
+            reds_on = np.flatnonzero(on[t])
+            for j in reds_on:
+                p = pos[t, 1 + j]
+                others = pos[t, 1 + reds_on[reds_on != j]]
+                for k in range(pockets.shape[0]):
+                    q = pockets[k, :2]
+                    for (nx, ny, c) in m.rails:
+                        n = np.array([nx, ny])
+                        dp = float(n @ p - c)
+                        dq = float(n @ q - c)
+                        if dp * dq <= 0 or abs(dq) < 0.1:
+                            continue  # the pocket is on that rail, or behind it
+                        qm = q - 2 * dq * n
+                        # bounce point on the rail line
+                        s_ = dp / (dp - float(n @ qm - c))
+                        bp = p + s_ * (qm - p)
+                        along = bp[1] if nx == 1.0 else bp[0]
+                        span = L if nx == 1.0 else W
+                        if along < 0.12 or along > span - 0.12 or abs(along - span / 2) < 0.1:
+                            continue
+                        aim = math.atan2(qm[1] - p[1], qm[0] - p[0])
+                        g = p - 2 * R * np.array([math.cos(aim), math.sin(aim)])
+                        vw = g - w
+                        L1 = math.hypot(*vw)
+                        if L1 < 1e-6:
+                            continue
+                        cosc = (vw[0] * math.cos(aim) + vw[1] * math.sin(aim)) / L1
+                        if cosc < 0.6:
+                            continue
+                        if not (_clear(w, g, others, 2 * R + self.cfg.clearance)
+                                and _clear(p, bp, others, 2 * R + self.cfg.clearance)
+                                and _clear(bp, q, others, 2 * R + self.cfg.clearance)):
+                            continue
+                        L2 = math.hypot(*(qm - p))
+                        cands.append(((L1 + 2 * L2) / cosc, j, k, aim, L1, L2, cosc))
+            cands.sort(key=lambda c: c[0])
+            for _, j, k, aim, L1, L2, cosc in cands[: self.cfg.kicks]:
+                rows.append((t, j, k, aim, L1, L2, cosc))
+        if not rows:
+            return Rows.concat([])
+        a = np.array(rows)
+        n = a.shape[0]
+        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_BANK), red=a[:, 1].astype(np.int64),
+                    pocket=a[:, 2].astype(np.int64), aim=a[:, 3], half=np.full(n, 0.02), L1=a[:, 4],
+                    L2=a[:, 5], coscut=a[:, 6], prob=np.full(n, 0.0))
+
+    def bank_offsets(self, rows):
+        """Each refined bank also aimed 1 and 2 degrees either side (in the
+        red's direction, through the gain): the rebound is not a mirror."""
+        offs = np.radians([-2.0, -1.0, 0.0, 1.0, 2.0])
+        idx = np.repeat(np.arange(len(rows)), offs.size)
+        out = rows.take(idx)
+        d = np.tile(offs, len(rows))
+        g = np.where(np.abs(out.gain) > 1e-6, out.gain, -1.0)
+        out.phi = out.phi + d / g
+        return out
+
+    def kicks(self, base, tables):
+        """One-rail kicks for a white that reaches no red straight: the white
+        sent at the mirror image of a red's centre in a rail line (the red is
+        hit, near full), on a small grid of cue angles and two speeds."""
+        pos, _, _, on = base
+        R = self.R
+        m = self.model
+        W, L = m.table.width, m.table.length
+        parts = []
+        for t in tables:
+            w = pos[t, 0]
+            reds_on = np.flatnonzero(on[t])
+            cands = []
+            for j in reds_on:
+                p = pos[t, 1 + j]
+                others = pos[t, 1 + reds_on[reds_on != j]]
+                for (nx, ny, c) in m.rails:
+                    n = np.array([nx, ny])
+                    dp = float(n @ p - c)
+                    dw = float(n @ w - c)
+                    pm = p - 2 * dp * n
+                    s_ = dw / (dw - float(n @ pm - c))
+                    bp = w + s_ * (pm - w)
+                    along = bp[1] if nx == 1.0 else bp[0]
+                    span = L if nx == 1.0 else W
+                    if along < 0.12 or along > span - 0.12 or abs(along - span / 2) < 0.1:
+                        continue
+                    if not (_clear(w, bp, others, 2 * R) and _clear(bp, p, others, 2 * R)):
+                        continue
+                    cands.append((math.hypot(*(pm - w)), j, math.atan2(pm[1] - w[1], pm[0] - w[0])))
+            cands.sort(key=lambda c: c[0])
+            for dist, j, phi in cands[: self.cfg.kicks]:
+                for off in np.radians([-0.6, -0.3, 0.0, 0.3, 0.6]):
+                    for V in (1.2, 2.2):
+                        parts.append((t, j, phi + off, V, dist))
+        if not parts:
+            return Rows.concat([])
+        a = np.array(parts)
+        n = a.shape[0]
+        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_KICK), red=a[:, 1].astype(np.int64),
+                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3], L1=a[:, 4])
+
+    # ------------------------------------------------------------------ the decision
+
+    def plan(self, balls_list, rng) -> Plan:
+        cfg = self.cfg
+        T = len(balls_list)
+        check_rng(rng, T)
+        tm = {}
+        t0 = time.perf_counter()
+        base = self._base(balls_list)
+        win, tab = self.geometry(base)
+        rows = self.direct_candidates(base, tab, 1 if cfg.teacher else cfg.candidates)
+        tm["geometry"] = time.perf_counter() - t0
+        best_prob = np.zeros(T)
+        if len(rows):
+            np.maximum.at(best_prob, rows.tab, rows.prob)
+
+        if cfg.teacher:
+            return self._teach(base, rows, tm, t0)
+
+        t1 = time.perf_counter()
+        if len(rows):
+            mid = self.power_grid(rows, 1)
+            rows = self.sim_windows(base, rows, self.red_speed(mid))
+        tm["windows"] = time.perf_counter() - t1
+        t1 = time.perf_counter()
+        shots = self.power_grid(rows, cfg.powers)
+        shots = self.refine(base, shots, cfg.refine_iters)
+        if cfg.spin:
+            pass  # expanded after the nominal stage
+        tm["refine"] = time.perf_counter() - t1
+
+        extra = []
+        weak = np.flatnonzero(best_prob < cfg.safety_threshold)
+        if weak.size and cfg.safeties > 0:
+            extra.append(self.safeties(base, weak))
+        weaker = np.flatnonzero(best_prob < cfg.kick_threshold)
+        if weaker.size and cfg.kicks > 0:
+            bk = self.banks(base, weaker)
+            if len(bk):
+                bk = self.refine(base, self.power_grid(bk, 2), cfg.refine_iters)
+                extra.append(self.bank_offsets(bk))
+            extra.append(self.kicks(base, weaker))
+        # a table with nothing at all: aim at the nearest red anyway
+        have = np.zeros(T, dtype=bool)
+        for part in [shots] + extra:
+            have[part.tab] = True
+        lonely = np.flatnonzero(~have)
+        if lonely.size:
+            extra.append(self._fallback(base, lonely))
+        rows = Rows.concat([shots] + extra)
+
+        # stage 4: nominal outcomes
+        t1 = time.perf_counter()
+        rows, prior = self._nominal(base, win, rows)
+        tm["nominal"] = time.perf_counter() - t1
+        if cfg.spin and len(rows):
+            t1 = time.perf_counter()
+            rows, prior = self._spin_stage(base, win, rows, prior)
+            tm["spin"] = time.perf_counter() - t1
+
+        # stage 5: noise samples for the finalists
+        t1 = time.perf_counter()
+        fin = self._finalists(rows, prior, T)
+        score = prior.copy()
+        if cfg.rank > 0 and fin.size:
+            score_fin = self._noisy(base, win, rows.take(fin), prior[fin], rng)
+            score = np.full(len(rows), -np.inf)
+            score[fin] = score_fin
+        tm["noise"] = time.perf_counter() - t1
+        plan = self._choose(rows, score, T)
+        tm["total"] = time.perf_counter() - t0
+        plan.timings = tm
+        return plan
+
+    def _teach(self, base, rows, tm, t0):
+        T = base[0].shape[0]
+        shots = self.power_grid(rows, 1)
+        shots = self.refine(base, shots, 1)
+        extra = []
+        have = np.zeros(T, dtype=bool)
+        have[shots.tab] = True
+        lonely = np.flatnonzero(~have)
+        if lonely.size:
+            extra.append(self._fallback(base, lonely))
+        rows = Rows.concat([shots] + extra)
+        score = np.where(rows.kind == KIND_DIRECT, rows.prob, -1.0)
+        plan = self._choose(rows, score, T)
+        tm["total"] = time.perf_counter() - t0
+        plan.timings = tm
+        return plan
+
+    def _fallback(self, base, tables):
+        """The nearest red, full ball, at a medium speed (any table without a
+        candidate; the white then meets a ball, a red in this game)."""
+        pos, _, _, on = base
+        parts = []
+        for t in tables:
+            idx = np.flatnonzero(on[t])
+            w = pos[t, 0]
+            if idx.size == 0:
+                parts.append((t, -1, math.pi / 2, self.cfg.min_speed))
+                continue
+            d = np.hypot(*(pos[t, 1 + idx] - w).T)
+            j = idx[int(np.argmin(d))]
+            v = pos[t, 1 + j] - w
+            parts.append((t, j, math.atan2(v[1], v[0]), 1.5))
+        a = np.array(parts)
+        n = a.shape[0]
+        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_FALLBACK), red=a[:, 1].astype(np.int64),
+                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3])
+
+    def _nominal(self, base, win, rows):
+        cfg = self.cfg
+        if len(rows) == 0:
+            return rows, np.zeros(0)
+        r = self._full(base, rows.tab, rows.strikes())
+        target = np.where((rows.kind == KIND_DIRECT) | (rows.kind == KIND_BANK) | (rows.kind == KIND_KICK),
+                          rows.red, -1)
+        reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, rows.tab, r, target)
+        val = self.values(base, win, rows.tab, wpos, rpos, ron)
+        prob = np.where(rows.kind == KIND_DIRECT, geo.erf_array(rows.half / (self._sigma_red(rows) * math.sqrt(2))),
+                        0.0)
+        rows.prob = np.where(rows.kind == KIND_DIRECT, prob, rows.prob)
+        pen = cfg.white_penalty * white
+        pos_term = cfg.position_weight * 10.0 * val
+        # a pot that the nominal shot makes succeeds with its estimated chance;
+        # when it fails the white still meets the red (+0.5) and the position
+        # is about that of the nominal shot
+        direct = rows.kind == KIND_DIRECT
+        potted = direct & tgt
+        prior = reward - pen + pos_term
+        prior = np.where(potted, prob * (reward - pen) + (1 - prob) * (0.5 - 8.0 * white - pen) + pos_term, prior)
+        # a bank or kick that pots counts at a third of its value (it is far less sure)
+        bk = (rows.kind == KIND_BANK) | (rows.kind == KIND_KICK)
+        prior = np.where(bk & tgt, (reward - pen) / 3.0 + pos_term, prior)
+        prior = np.where(bk & ~tgt, -5.0, prior)  # a bank or kick that misses even without noise
+        # a direct pot whose nominal shot misses: the geometry was wrong (a kiss, a rattle)
+        prior = np.where(direct & ~tgt, reward - pen + pos_term - 2.0, prior)
+        return rows, prior
+
+    def _sigma_red(self, rows):
+        return np.sqrt((rows.gain * self.sigma_phi) ** 2 + self.sigma_model ** 2)
+
+    def _finalists(self, rows, prior, T):
+        if len(rows) == 0:
+            return np.zeros(0, dtype=np.int64)
+        order = np.lexsort((-prior, rows.tab))
+        tabs = rows.tab[order]
+        first = np.searchsorted(tabs, np.arange(T))
+        rank_in = np.arange(order.size) - first[tabs]
+        return np.sort(order[rank_in < self.cfg.finalists])
+
+    def _noisy(self, base, win, rows, prior, rng):
+        """Stage 5: each row played noise_samples times under the rank's noise."""
+        cfg = self.cfg
+        n = len(rows)
+        N = cfg.noise_samples
+        k = 5 if self.full_noise else 2
+        z = np.empty((n, N, k))
+        half = (N + 1) // 2
+        for t in np.unique(rows.tab):
+            idx = np.flatnonzero(rows.tab == t)
+            g = generator_for(rng, int(t))
+            zz = g.standard_normal((idx.size, half, k))
+            z[idx] = np.concatenate([zz, -zz], axis=1)[:, :N]
+        rep = np.repeat(np.arange(n), N)
+        zr = z.reshape(n * N, k)
+        power = rows.V0[rep] / cfg.max_speed
+        if self.full_noise:
+            p2, a2, th2, ta2, tb2 = self.noise.apply(zr, power, rows.phi[rep], rows.theta[rep], rows.a[rep],
+                                                     rows.b[rep])
+        else:
+            p2, a2, _, _, _ = self.noise.apply(zr, power, rows.phi[rep])
+            th2, ta2, tb2 = rows.theta[rep], rows.a[rep], rows.b[rep]
+        strikes = np.stack([p2 * cfg.max_speed, np.degrees(a2) % 360.0, th2, ta2, tb2], axis=1)
+        tab = rows.tab[rep]
+        r = self._full(base, tab, strikes)
+        reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, tab, r)
+        val = self.values(base, win, tab, wpos, rpos, ron)
+        s = reward - cfg.white_penalty * white + cfg.position_weight * 10.0 * val
+        mean = s.reshape(n, N).mean(axis=1)
+        return (N * mean + cfg.prior_weight * prior) / (N + cfg.prior_weight)
+
+    def _spin_stage(self, base, win, rows, prior):
+        """Spin: the best spin_shots centre-ball pots per table, each also
+        played with follow, draw, side and elevated options, the cue angle
+        corrected for each (squirt, throw), their nominal outcomes scored."""
+        cfg = self.cfg
+        T = base[0].shape[0]
+        direct = np.flatnonzero(rows.kind == KIND_DIRECT)
+        if direct.size == 0 or cfg.spin_shots == 0:
+            return rows, prior
+        sub = rows.take(direct)
+        order = np.lexsort((-prior[direct], sub.tab))
+        tabs = sub.tab[order]
+        first = np.searchsorted(tabs, np.arange(T))
+        keep = order[(np.arange(order.size) - first[tabs]) < cfg.spin_shots]
+        seeds = sub.take(keep)
+        s, e = cfg.spin_tip, cfg.spin_theta
+        options = [(0.0, 0.0, s), (0.0, 0.0, -s), (0.0, s * 0.8, 0.0), (0.0, -s * 0.8, 0.0),
+                   (e, 0.0, s), (e, 0.0, -s), (0.0, 0.6 * s, 0.6 * s), (0.0, -0.6 * s, -0.6 * s)]
+        parts = []
+        for th, a, b in options:
+            o = seeds.take(np.arange(len(seeds)))
+            o.theta = np.full(len(o), th)
+            o.a = np.full(len(o), a)
+            o.b = np.full(len(o), b)
+            parts.append(o)
+        more = Rows.concat(parts)
+        more = self.refine(base, more, max(cfg.refine_iters, 2))
+        more, prior_more = self._nominal(base, win, more)
+        return Rows.concat([rows, more]), np.concatenate([prior, prior_more])
+
+    def _choose(self, rows, score, T):
+        cfg = self.cfg
+        power = np.full(T, cfg.min_speed / cfg.max_speed)
+        angle = np.full(T, math.pi / 2)
+        theta = np.zeros(T)
+        a = np.zeros(T)
+        b = np.zeros(T)
+        best = np.full(T, -np.inf)
+        kind = np.full(T, KIND_FALLBACK)
+        red = np.full(T, -1)
+        pocket = np.full(T, -1)
+        if len(rows):
+            order = np.lexsort((-score, rows.tab))
+            tabs = rows.tab[order]
+            firsts = order[np.r_[True, tabs[1:] != tabs[:-1]]]
+            for i in firsts:
+                t = rows.tab[i]
+                best[t] = score[i]
+                power[t] = min(1.0, rows.V0[i] / cfg.max_speed)
+                angle[t] = rows.phi[i] % (2 * math.pi)
+                theta[t], a[t], b[t] = rows.theta[i], rows.a[i], rows.b[i]
+                kind[t], red[t], pocket[t] = rows.kind[i], rows.red[i], rows.pocket[i]
+        return Plan(power, angle, theta, a, b, best, kind, red, pocket, {})
