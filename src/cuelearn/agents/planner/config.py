@@ -33,8 +33,10 @@ class PlannerConfig:
     powers: int = _f(5, "cue speeds tried per pot")
     refine_iters: int = _f(2, "secant steps correcting the cue angle for throw (open-table simulation)")
     window_steps: int = _f(5, "bisection steps per edge of a pot's simulated acceptance window")
-    finalists: int = _f(6, "shots per table re-scored over noise samples")
-    noise_samples: int = _f(10, "noise samples per finalist (antithetic pairs)")
+    finalists: int = _f(8, "shots per table re-scored over noise samples")
+    noise_samples: int = _f(8, "noise samples per finalist in the first round (antithetic pairs)")
+    noise_rounds: int = _f(3, "rounds of successive halving: each keeps the better half of the finalists "
+                              "and plays them twice as many more times")
     prior_weight: float = _f(3.0, "weight, in samples, of the estimate from geometry and the nominal "
                                   "simulation when it is blended with the noise samples' mean")
     position_weight: float = _f(0.6, "weight of the position: the next shot's estimated success from where "
@@ -80,7 +82,7 @@ class PlannerConfig:
         for name in nonneg:
             if getattr(self, name) < 0:
                 raise ValueError(f"planner setting {name} must be a finite number >= 0, got {getattr(self, name)!r}")
-        for name in ("candidates", "powers", "finalists", "noise_samples"):
+        for name in ("candidates", "powers", "finalists", "noise_samples", "noise_rounds"):
             if getattr(self, name) < 1:
                 raise ValueError(f"planner setting {name} must be a whole number >= 1, got {getattr(self, name)!r}")
         for name in ("refine_iters", "window_steps", "safeties", "kicks", "spin_shots"):

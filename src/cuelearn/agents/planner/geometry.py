@@ -306,9 +306,31 @@ def _wrap(a):
 
 
 @njit(cache=True)
-def shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, out):
+def _clear(j, aim, L2, wx, wy, gx, gy, reds, on, block2):
+    """The white's path to the ghost ball and the red's to the pocket entry
+    touch no other ball (the white's place counts for the red's path)."""
+    n = reds.shape[0]
+    px = reds[j, 0]
+    py = reds[j, 1]
+    fx = px + L2 * math.cos(aim)
+    fy = py + L2 * math.sin(aim)
+    for m in range(n):
+        if m == j or not on[m]:
+            continue
+        qx = reds[m, 0]
+        qy = reds[m, 1]
+        if _point_segment2(qx, qy, wx, wy, gx, gy) < block2:
+            return False
+        if _point_segment2(qx, qy, px, py, fx, fy) < block2:
+            return False
+    return _point_segment2(wx, wy, px, py, fx, fy) >= block2
+
+
+@njit(cache=True)
+def shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, out,
+               blockers=True):
     """Fill ``out`` (n, 6, N_COLS) with every direct shot's columns (``C_*``);
-    C_PROB is 0 for an impossible or blocked shot."""
+    C_PROB is 0 for an impossible shot, and (with ``blockers``) for a blocked one."""
     n = reds.shape[0]
     wx = white[0]
     wy = white[1]
@@ -359,38 +381,109 @@ def shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, m
                 continue
             g = _wrap(t1 - t0) / (2.0 * dphi)
             o[C_GAIN] = g
-            # clear paths: the white to the ghost ball, the red to the pocket
-            fx = px + o[C_L2] * ex
-            fy = py + o[C_L2] * ey
-            clear = True
-            for m in range(n):
-                if m == j or not on[m]:
+            if blockers:
+                if not _clear(j, aim, o[C_L2], wx, wy, gx, gy, reds, on, block2):
                     continue
-                qx = reds[m, 0]
-                qy = reds[m, 1]
-                if _point_segment2(qx, qy, wx, wy, gx, gy) < block2:
-                    clear = False
-                    break
-                if _point_segment2(qx, qy, px, py, fx, fy) < block2:
-                    clear = False
-                    break
-            if clear and _point_segment2(wx, wy, px, py, fx, fy) < block2:
-                clear = False
-            if not clear:
-                continue
-            o[C_CLEAR] = 1.0
+                o[C_CLEAR] = 1.0
             sig = math.sqrt((g * sigma_phi) ** 2 + sigma_model * sigma_model)
             o[C_PROB] = math.erf(half / (sig * math.sqrt(2.0)))
 
 
+@njit(cache=True)
+def best_prob(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, tab):
+    """The best direct shot's P (``shot_table`` with blockers), checking the
+    paths of the shots in order of their unblocked P only until one is clear."""
+    shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, tab, False)
+    n = reds.shape[0]
+    K = win.shape[1]
+    flat = np.empty(n * K)
+    for j in range(n):
+        for k in range(K):
+            flat[j * K + k] = tab[j, k, C_PROB]
+    order = np.argsort(-flat)
+    block = 2.0 * R + clearance
+    block2 = block * block
+    for q in range(order.size):
+        i = order[q]
+        p = flat[i]
+        if p <= 0.0:
+            return 0.0
+        j = i // K
+        k = i % K
+        o = tab[j, k]
+        gx = reds[j, 0] - 2.0 * R * math.cos(o[C_AIM])
+        gy = reds[j, 1] - 2.0 * R * math.sin(o[C_AIM])
+        if _clear(j, o[C_AIM], o[C_L2], white[0], white[1], gx, gy, reds, on, block2):
+            return p
+    return 0.0
+
+
+GRID_STEP = 0.01  # m, cell of the window lookup grid for the position values
+
+
 @njit(cache=True, parallel=True)
-def position_values(whites, reds, on, row_table, base_reds, base_win, pockets, plines, npl, pcirc, npc, R, R_win,
-                    width, length, sigma_phi, sigma_model, min_cos_cut, clearance):
+def window_grid(width, length, step, pockets, plines, npl, pcirc, npc, R):
+    """Windows from every point of a grid over the cloth (step m, from x = 0,
+    y = 0) into every pocket: (6, nx, ny, 3) rows (lo - thc, hi - thc, entry),
+    angles relative to the direction of the pocket centre; NaN where none."""
+    nx = int(width / step) + 2
+    ny = int(length / step) + 2
+    K = pockets.shape[0]
+    out = np.empty((K, nx, ny, 3))
+    for c in prange(nx * ny):
+        ix = c // ny
+        iy = c % ny
+        x = min(max(ix * step, R), width - R)
+        y = min(max(iy * step, R), length - R)
+        for k in range(K):
+            lo, hi, t = window_one(x, y, k, pockets, plines, npl, pcirc, npc, R, N_SAMPLES, N_BISECT)
+            thc = math.atan2(pockets[k, 1] - y, pockets[k, 0] - x)
+            out[k, ix, iy, 0] = lo - thc
+            out[k, ix, iy, 1] = hi - thc
+            out[k, ix, iy, 2] = t
+    return out
+
+
+@njit(cache=True)
+def window_lookup(grid, step, pockets, k, x, y):
+    """(lo, hi, entry) into pocket k from (x, y), interpolated in ``grid``
+    (bilinear where the four cells have a window, else the nearest cell)."""
+    nx = grid.shape[1]
+    ny = grid.shape[2]
+    fx = min(max(x / step, 0.0), nx - 1.000001)
+    fy = min(max(y / step, 0.0), ny - 1.000001)
+    ix = int(fx)
+    iy = int(fy)
+    ax = fx - ix
+    ay = fy - iy
+    thc = math.atan2(pockets[k, 1] - y, pockets[k, 0] - x)
+    ok = True
+    for dx in range(2):
+        for dy in range(2):
+            if not (grid[k, ix + dx, iy + dy, 1] >= grid[k, ix + dx, iy + dy, 0]):
+                ok = False
+    if ok:
+        v = np.empty(3)
+        for c in range(3):
+            v[c] = ((1 - ax) * (1 - ay) * grid[k, ix, iy, c] + ax * (1 - ay) * grid[k, ix + 1, iy, c]
+                    + (1 - ax) * ay * grid[k, ix, iy + 1, c] + ax * ay * grid[k, ix + 1, iy + 1, c])
+        return v[0] + thc, v[1] + thc, v[2]
+    jx = ix + (1 if ax > 0.5 else 0)
+    jy = iy + (1 if ay > 0.5 else 0)
+    lo = grid[k, jx, jy, 0]
+    hi = grid[k, jx, jy, 1]
+    if not (hi >= lo):
+        return np.nan, np.nan, 0.0
+    return lo + thc, hi + thc, grid[k, jx, jy, 2]
+
+
+@njit(cache=True, parallel=True)
+def position_values(whites, reds, on, row_table, base_reds, base_win, grid, step, pockets, R, width, length,
+                    sigma_phi, sigma_model, min_cos_cut, clearance):
     """(S,) best direct-shot P from each of S tables (whites (S, 2), reds
     (S, n, 2), on (S, n)); 1 where no red is left. Row s belongs to table
     ``row_table[s]``: a red that has not moved from ``base_reds[t]`` keeps its
-    window from ``base_win[t]``; the others' windows are computed (with the
-    ball radius ``R_win``)."""
+    window from ``base_win[t]``; the others' come from the lookup ``grid``."""
     S = whites.shape[0]
     n = base_reds.shape[1]
     K = pockets.shape[0]
@@ -415,8 +508,7 @@ def position_values(whites, reds, on, row_table, base_reds, base_win, pockets, p
                         win[j, k, c] = base_win[t, j, k, c]
             else:
                 for k in range(K):
-                    lo, hi, e = window_one(reds[s, j, 0], reds[s, j, 1], k, pockets, plines, npl, pcirc, npc, R_win,
-                                           N_SAMPLES, N_BISECT)
+                    lo, hi, e = window_lookup(grid, step, pockets, k, reds[s, j, 0], reds[s, j, 1])
                     win[j, k, 0] = lo
                     win[j, k, 1] = hi
                     win[j, k, 2] = e
@@ -424,14 +516,8 @@ def position_values(whites, reds, on, row_table, base_reds, base_win, pockets, p
             out[s] = 1.0
             continue
         tab = np.empty((n, K, N_COLS))
-        shot_table(whites[s], reds[s], on[s], win, R, width, length, sigma_phi, sigma_model, min_cos_cut,
-                   clearance, tab)
-        best = 0.0
-        for j in range(n):
-            for k in range(K):
-                if tab[j, k, C_PROB] > best:
-                    best = tab[j, k, C_PROB]
-        out[s] = best
+        out[s] = best_prob(whites[s], reds[s], on[s], win, R, width, length, sigma_phi, sigma_model, min_cos_cut,
+                           clearance, tab)
     return out
 
 

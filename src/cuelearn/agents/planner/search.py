@@ -96,6 +96,18 @@ def table_model(name: str) -> TableModel:
     return TableModel(t, empty, pl, npl, pc, npc, rails, np.array([t.width / 2, t.length / 4]))
 
 
+@lru_cache(maxsize=None)
+def window_grid(name: str, radius_scale: float) -> np.ndarray:
+    """The pocket-window lookup grid of a table (``geometry.window_grid``),
+    computed once per process (about a second on two cores)."""
+    m = table_model(name)
+    t = m.table
+    g = geo.window_grid(t.width, t.length, geo.GRID_STEP, t.pockets, m.plines, m.npl, m.pcirc, m.npc,
+                        _P.R * radius_scale)
+    g.setflags(write=False)
+    return g
+
+
 # ---------------------------------------------------------------------- speeds
 
 
@@ -214,6 +226,7 @@ class Plan:
     red: np.ndarray
     pocket: np.ndarray
     timings: dict
+    details: dict = None
 
     def __len__(self):
         return int(self.power.shape[0])
@@ -233,6 +246,7 @@ class Planner:
         self.R = _P.R
         self.R_win = _P.R * config.window_radius_scale
         self.full_noise = config.spin or config.tip_noise
+        self.grid = window_grid(config.table, config.window_radius_scale)
 
     # ------------------------------------------------------------------ base
 
@@ -349,9 +363,9 @@ class Planner:
             return np.zeros(0)
         return geo.position_values(np.ascontiguousarray(wpos), np.ascontiguousarray(rpos), np.ascontiguousarray(ron),
                                    tab.astype(np.int64), np.ascontiguousarray(pos[:, 1:]), win,
-                                   m.table.pockets, m.plines, m.npl, m.pcirc, m.npc, self.R, self.R_win,
-                                   m.table.width, m.table.length, self.sigma_phi, self.sigma_model,
-                                   self.min_cos_cut, self.cfg.clearance)
+                                   self.grid, geo.GRID_STEP, m.table.pockets, self.R, m.table.width,
+                                   m.table.length, self.sigma_phi, self.sigma_model, self.min_cos_cut,
+                                   self.cfg.clearance)
 
     # ------------------------------------------------------------------ stages
 
@@ -678,12 +692,17 @@ class Planner:
         t1 = time.perf_counter()
         fin = self._finalists(rows, prior, T)
         score = prior.copy()
+        est_pot = np.full(len(rows), np.nan)
+        est_white = np.full(len(rows), np.nan)
         if cfg.rank > 0 and fin.size:
             score_fin = self._noisy(base, win, rows.take(fin), prior[fin], rng)
             score = np.full(len(rows), -np.inf)
             score[fin] = score_fin
+            est_pot[fin] = self._last_noisy["pot"]
+            est_white[fin] = self._last_noisy["white"]
         tm["noise"] = time.perf_counter() - t1
-        plan = self._choose(rows, score, T)
+        plan = self._choose(rows, score, T, {"prior": prior, "prob": rows.prob, "est_pot": est_pot,
+                                             "est_white": est_white})
         tm["total"] = time.perf_counter() - t0
         plan.timings = tm
         return plan
@@ -767,11 +786,54 @@ class Planner:
         return np.sort(order[rank_in < self.cfg.finalists])
 
     def _noisy(self, base, win, rows, prior, rng):
-        """Stage 5: each row played noise_samples times under the rank's noise."""
+        """Stage 5: the finalists played under the rank's noise, by successive
+        halving: round r plays the best ceil(F / 2^r) of them noise_samples * 2^r
+        more times (antithetic pairs), each scored by the blend of its samples'
+        mean (reward + position) and its prior. The final choice is among the
+        last round's, whose many fresh samples keep the choice from favouring
+        the shots whose few samples happened to miss their risk."""
         cfg = self.cfg
         n = len(rows)
-        N = cfg.noise_samples
         k = 5 if self.full_noise else 2
+        total = np.zeros(n)
+        count = np.zeros(n)
+        pots = np.zeros(n)
+        whites = np.zeros(n)
+        alive = np.arange(n)
+        score = prior.copy()
+        for rnd in range(cfg.noise_rounds):
+            if rnd > 0:
+                # keep the better half of each table's survivors
+                keep = []
+                for t in np.unique(rows.tab[alive]):
+                    a = alive[rows.tab[alive] == t]
+                    m = max(1, int(math.ceil(a.size / 2)))
+                    if a.size <= 1:
+                        keep.append(a)
+                        continue
+                    keep.append(a[np.argsort(-score[a], kind="stable")[:m]])
+                new_alive = np.sort(np.concatenate(keep))
+                dropped = np.setdiff1d(alive, new_alive)
+                score[dropped] -= 1e6
+                alive = new_alive
+                if alive.size == 0:
+                    break
+            N = cfg.noise_samples * (2 ** rnd)
+            sub = rows.take(alive)
+            s_, pot_, white_ = self._sample(base, win, sub, N, k, rng)
+            total[alive] += s_.sum(axis=1)
+            count[alive] += N
+            pots[alive] += pot_.sum(axis=1)
+            whites[alive] += white_.sum(axis=1)
+            mean = total[alive] / count[alive]
+            score[alive] = (count[alive] * mean + cfg.prior_weight * prior[alive]) / (count[alive] + cfg.prior_weight)
+        self._last_noisy = {"pot": pots / np.maximum(count, 1), "white": whites / np.maximum(count, 1)}
+        return score
+
+    def _sample(self, base, win, rows, N, k, rng):
+        """(n, N) scores, pots, whites of each row played N times with noise."""
+        cfg = self.cfg
+        n = len(rows)
         z = np.empty((n, N, k))
         half = (N + 1) // 2
         for t in np.unique(rows.tab):
@@ -794,8 +856,7 @@ class Planner:
         reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, tab, r)
         val = self.values(base, win, tab, wpos, rpos, ron)
         s = reward - cfg.white_penalty * white + cfg.position_weight * 10.0 * val
-        mean = s.reshape(n, N).mean(axis=1)
-        return (N * mean + cfg.prior_weight * prior) / (N + cfg.prior_weight)
+        return s.reshape(n, N), (reds > 0).reshape(n, N), white.reshape(n, N)
 
     def _spin_stage(self, base, win, rows, prior):
         """Spin: the best spin_shots centre-ball pots per table, each also
@@ -827,7 +888,7 @@ class Planner:
         more, prior_more = self._nominal(base, win, more)
         return Rows.concat([rows, more]), np.concatenate([prior, prior_more])
 
-    def _choose(self, rows, score, T):
+    def _choose(self, rows, score, T, extra=None):
         cfg = self.cfg
         power = np.full(T, cfg.min_speed / cfg.max_speed)
         angle = np.full(T, math.pi / 2)
@@ -849,4 +910,12 @@ class Planner:
                 angle[t] = rows.phi[i] % (2 * math.pi)
                 theta[t], a[t], b[t] = rows.theta[i], rows.a[i], rows.b[i]
                 kind[t], red[t], pocket[t] = rows.kind[i], rows.red[i], rows.pocket[i]
-        return Plan(power, angle, theta, a, b, best, kind, red, pocket, {})
+        details = {}
+        if extra and len(rows):
+            for key, v in extra.items():
+                d = np.full(T, np.nan)
+                d[rows.tab[firsts]] = v[firsts]
+                details[key] = d
+        plan = Plan(power, angle, theta, a, b, best, kind, red, pocket, {})
+        plan.details = details
+        return plan
