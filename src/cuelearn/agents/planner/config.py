@@ -8,7 +8,7 @@ them key by key (:meth:`PlannerConfig.from_mapping` converts strings).
 from __future__ import annotations
 
 import math
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 
 __all__ = ["PlannerConfig"]
 
@@ -29,8 +29,8 @@ class PlannerConfig:
                            "shot then needs the full strike (plan()/execute(), not the env's vector action)")
     tip_noise: bool = _f(False, "plan (and execute()) with the tournament noise on theta, a and b as well as "
                                 "on power and angle (always on with spin)")
-    candidates: int = _f(10, "pots per table refined by simulation (the best by the geometric estimate)")
-    powers: int = _f(5, "cue speeds tried per pot")
+    candidates: int = _f(16, "pots per table refined by simulation (the best by the geometric estimate)")
+    powers: int = _f(7, "cue speeds tried per pot")
     refine_iters: int = _f(2, "secant steps correcting the cue angle for throw (open-table simulation)")
     window_steps: int = _f(5, "bisection steps per edge of a pot's simulated acceptance window")
     finalists: int = _f(8, "shots per table re-scored over noise samples")
@@ -41,7 +41,7 @@ class PlannerConfig:
                                   "simulation when it is blended with the noise samples' mean")
     position_weight: float = _f(0.6, "weight of the position: the next shot's estimated success from where "
                                      "the white stops, in units of one red (10 points)")
-    white_penalty: float = _f(4.0, "points taken off a simulated outcome that pots the white, on top of "
+    white_penalty: float = _f(20.0, "points taken off a simulated outcome that pots the white, on top of "
                                    "the game's -8")
     rank_floor: float = _f(0.5, "smallest noise rank the geometric success estimate assumes (keeps it "
                                 "discriminating at rank 0)")
@@ -53,7 +53,7 @@ class PlannerConfig:
     window_radius_scale: float = _f(0.8, "ball radius scale for the geometric pocket windows (the physics "
                                          "pots some balls that graze a jaw)")
     min_speed: float = _f(0.4, "smallest cue speed tried (m/s)")
-    max_shot_speed: float = _f(4.5, "largest cue speed of the usual power grid (m/s)")
+    max_shot_speed: float = _f(5.5, "largest cue speed of the usual power grid (m/s)")
     safety_threshold: float = _f(0.35, "when no pot's estimate reaches this, safety shots (hit a red, keep "
                                        "the white safe) and kicks join the candidates")
     safeties: int = _f(4, "reds per table tried as safety shots")
@@ -160,5 +160,3 @@ def _convert(key, raw, default):
             raise ValueError(f"planner setting {key} must be a finite number, got {raw!r}") from None
     return s
 
-
-assert MISSING is not None  # (dataclasses import kept explicit)

@@ -68,6 +68,7 @@ class PlannerPlayer(Player):
         self.noise = ExecutionNoise(config.rank, config.max_speed)
         self.last_plan: Plan | None = None
         self._teacher = None
+        self.last_teach_plan: Plan | None = None
 
     def plan(self, balls_list: Sequence[Balls], rng: RngLike) -> Plan:
         if len(balls_list) == 0:
@@ -104,6 +105,7 @@ class PlannerPlayer(Player):
             cfg = PlannerConfig.from_mapping({**self.config.to_dict(), "teacher": True})
             self._teacher = Planner(cfg)
         p = self._teacher.plan(list(balls_list), np.random.default_rng(0))
+        self.last_teach_plan = p
         return encode_shots(p.power, p.angle, self.action_encoding)
 
 

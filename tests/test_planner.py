@@ -1,0 +1,275 @@
+"""The shot planner (agents/planner) and the execution noise (agents/noise).
+
+Constructed shots are built around one pocket: the red a little way from it
+on the line the planner would pot it along, the white at a given cut angle
+behind the ghost ball. Everything is played through the game (PoolGame), so
+the physics, not the planner's own simulation, says whether it worked.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cuelearn.agents.actions import decode_actions
+from cuelearn.agents.expert import Balls, balls_from_state
+from cuelearn.agents.players import ExpertPlayer
+from cuelearn.agents.noise import SIGMA_PHI, SIGMA_TIP, SIGMA_V, ExecutionNoise, generator_for
+from cuelearn.agents.planner import PlannerConfig, PlannerPlayer
+from cuelearn.agents.planner import geometry as geo
+from cuelearn.agents.planner.search import table_model
+from cuelearn.experiments.evaluate import evaluate_player
+from cuelearn.game import PoolGame
+from cuelearn.game.layout import Layout, random_layout
+from cuelearn.physics import get_table
+
+TABLE = get_table("pool-7ft")
+R = 0.028575
+W, L = TABLE.width, TABLE.length
+POCKETS = TABLE.pocket_ids  # lb, lc, lt, rb, rc, rt
+
+
+def balls_of(layout: Layout) -> Balls:
+    return balls_from_state(layout.to_state(), TABLE)
+
+
+def play_plan(player, layouts, rng=None):
+    """Plan every layout in one batch, play each planned shot in its own game
+    (noiselessly: the intended strike) and return the plan and the outcomes."""
+    balls = [balls_of(lay) for lay in layouts]
+    plan = player.plan(balls, np.random.default_rng(0) if rng is None else rng)
+    outs = []
+    for i, lay in enumerate(layouts):
+        game = PoolGame(layout=lay)
+        outs.append(game.play(plan.power[i], plan.angle[i], plan.theta[i], plan.a[i], plan.b[i]))
+    return plan, outs
+
+
+def constructed(pocket: str, cut_deg: float, red_dist: float = 0.3, white_dist: float = 0.55) -> Layout:
+    """The red ``red_dist`` m from the pocket's mouth on the line to its centre
+    (corners: along the diagonal; middles: straight across), the white
+    ``white_dist`` m behind the ghost ball at ``cut_deg`` (sign: side)."""
+    k = POCKETS.index(pocket)
+    q = TABLE.pockets[k, :2]
+    if pocket in ("lc", "rc"):
+        inward = np.array([1.0, 0.0]) if pocket == "lc" else np.array([-1.0, 0.0])
+        mouth = np.array([0.0 if pocket == "lc" else W, L / 2])
+    else:
+        inward = np.array([1.0 if pocket[0] == "l" else -1.0, 1.0 if pocket[1] == "b" else -1.0]) / math.sqrt(2)
+        mouth = np.array([0.0 if pocket[0] == "l" else W, 0.0 if pocket[1] == "b" else L])
+    red = mouth + (red_dist + R) * inward
+    aim = math.atan2(q[1] - red[1], q[0] - red[0])
+    ghost = red - 2 * R * np.array([math.cos(aim), math.sin(aim)])
+    d = aim + math.radians(cut_deg)
+    white = ghost - white_dist * np.array([math.cos(d), math.sin(d)])
+    assert R < white[0] < W - R and R < white[1] < L - R, "constructed white off the cloth"
+    return Layout("pool-7ft", {"white": tuple(white), "r1": tuple(red)})
+
+
+SHOTS = [(p, c) for p in ("lb", "rt", "lc", "rc") for c in (0.0, 30.0, -30.0, 60.0, -60.0)]
+
+
+@pytest.fixture(scope="module")
+def noiseless():
+    return PlannerPlayer(PlannerConfig(rank=0.0))
+
+
+def test_constructed_pots_at_rank_0(noiseless):
+    # straight in, 30 and 60 degree cuts to either side, two corners and both
+    # middle pockets, and a red on a rail sent along it into the corner, where
+    # the pocket centre lies behind the jaw (the physics pots that red only
+    # when it is aimed off the centre, along the rail)
+    layouts = [constructed(p, c) for p, c in SHOTS]
+    rail = Layout("pool-7ft", {"white": (R + 0.001, 1.0), "r1": (R + 0.001, 0.5)})
+    layouts.append(rail)
+    plan, outs = play_plan(noiseless, layouts)
+    for (pocket, cut), out in zip(SHOTS + [("lb", "rail")], outs):
+        assert out.potted.get("r1") == pocket, f"{pocket} cut {cut}: potted {out.potted}, first hit {out.first_hit}"
+        assert not out.white_potted
+
+
+def test_aim_is_not_the_pocket_centre_for_the_rail_shot():
+    # the geometry's window for a red on the rail runs along the rail, not at
+    # the pocket centre (which lies behind the jaw seen from there)
+    m = table_model("pool-7ft")
+    x, y = R + 0.001, 0.5
+    lo, hi, _ = geo.window_one(x, y, 0, TABLE.pockets, m.plines, m.npl, m.pcirc, m.npc, 0.8 * R, 15, 6)
+    centre = math.atan2(TABLE.pockets[0, 1] - y, TABLE.pockets[0, 0] - x)
+    assert hi >= lo
+    assert not lo <= centre <= hi
+
+
+def blocked_layouts():
+    # r1: an easy straight pot into lb, but r2 sits on the white's path to it;
+    # r3: a fair pot into rt, open.
+    a = constructed("lb", 0.0, red_dist=0.25, white_dist=0.7)
+    w, r1 = np.array(a.balls["white"]), np.array(a.balls["r1"])
+    on_white_path = w + 0.5 * (r1 - w)
+    b = constructed("lb", 0.0, red_dist=0.45, white_dist=0.6)
+    w2, r1b = np.array(b.balls["white"]), np.array(b.balls["r1"])
+    q = TABLE.pockets[0, :2]
+    on_red_path = r1b + 0.5 * (q - r1b) + np.array([0.0, 0.0])
+    open_red = (W - 0.3, L - 0.45)
+    return [Layout("pool-7ft", {"white": tuple(w), "r1": tuple(r1), "r2": tuple(on_white_path), "r3": open_red}),
+            Layout("pool-7ft", {"white": tuple(w2), "r1": tuple(r1b), "r2": tuple(on_red_path), "r3": open_red})]
+
+
+def test_a_blocked_shot_is_not_played(noiseless):
+    layouts = blocked_layouts()
+    plan, outs = play_plan(noiseless, layouts)
+    for i, (lay, out) in enumerate(zip(layouts, outs)):
+        chosen = (plan.red[i], plan.pocket[i])
+        assert chosen != (0, 0), f"layout {i}: played r1 into lb through a ball"
+        # what it plays instead is what happens: its red is the first ball hit, and goes in
+        assert out.first_hit == f"r{plan.red[i] + 1}"
+        assert out.potted, f"layout {i}: nothing potted ({chosen})"
+
+
+def test_the_geometry_marks_blocked_paths(noiseless):
+    pl = noiseless.planner
+    for lay in blocked_layouts():
+        base = pl._base([balls_of(lay)])
+        _, tab = pl.geometry(base)
+        assert tab[0, 0, 0, geo.C_CLEAR] == 0.0 and tab[0, 0, 0, geo.C_PROB] == 0.0
+        assert tab[0, 2].max(axis=0)[geo.C_PROB] > 0.3  # r3 stays open
+
+
+def test_teacher_skips_blocked_shots_too(noiseless):
+    layouts = blocked_layouts()
+    actions = noiseless.teach([balls_of(lay) for lay in layouts])
+    plan = noiseless.last_teach_plan
+    power, angle = decode_actions(actions, "vector")
+    for i, (lay, p, a) in enumerate(zip(layouts, power, angle)):
+        assert (plan.red[i], plan.pocket[i]) != (0, 0)
+        out = PoolGame(layout=lay).play(p, a)
+        assert out.first_hit == f"r{plan.red[i] + 1}"
+
+
+@pytest.mark.parametrize("spot", [(0.5, R + 0.001), (R + 0.001, 1.3), (W - R - 0.001, 0.4), (0.3, L - R - 0.001)])
+def test_a_red_tight_on_a_cushion_gets_a_legal_hit(noiseless, spot):
+    # one red on the table, touching-close to a cushion; the white far away
+    white = (W / 2, L / 2 + (0.3 if spot[1] < L / 2 else -0.3))
+    lay = Layout("pool-7ft", {"white": white, "r1": spot})
+    plan, (out,) = play_plan(noiseless, [lay])
+    assert out.first_hit == "r1"
+    # and its teacher mode too
+    p, a = decode_actions(noiseless.teach([balls_of(lay)]), "vector")
+    assert PoolGame(layout=lay).play(p[0], a[0]).first_hit == "r1"
+
+
+def random_balls(seeds):
+    return [balls_of(random_layout(s, TABLE)) for s in seeds]
+
+
+def test_same_seed_same_decisions():
+    player = PlannerPlayer(rank=1.0, candidates=4, powers=3, finalists=3, noise_samples=4, noise_rounds=2)
+    balls = random_balls([11, 12, 13])
+    obs = np.zeros((3, 75))
+    a1 = player.act(obs, balls, np.random.default_rng(5))
+    a2 = player.act(obs, balls, np.random.default_rng(5))
+    np.testing.assert_array_equal(a1, a2)
+    # one generator per table: a table's decision does not depend on the others in its batch
+    gens = lambda: [np.random.default_rng(100 + i) for i in range(3)]  # noqa: E731
+    both = player.execute(balls, gens())
+    alone = player.execute(balls[1:2], gens()[1:2])
+    for f in ("power", "angle", "theta", "a", "b"):
+        assert getattr(both, f)[1] == getattr(alone, f)[0]
+    # and a different seed plays (slightly) different shots
+    a3 = player.act(obs, balls, np.random.default_rng(6))
+    assert not np.array_equal(a1, a3)
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"rank": -1}, "rank must be a finite number >= 0"),
+    ({"rank": float("nan")}, "rank must be a finite number"),
+    ({"colour": "red"}, "unknown planner setting 'colour'"),
+    ({"noise_samples": 0}, "noise_samples must be a whole number >= 1"),
+    ({"spin": "maybe"}, "spin must be true or false"),
+    ({"candidates": "lots"}, "candidates must be a whole number"),
+    ({"max_cut_deg": 95}, "max_cut_deg must lie in (0, 90)"),
+])
+def test_bad_settings_are_one_clear_sentence(bad, message):
+    with pytest.raises(ValueError) as e:
+        PlannerConfig.from_mapping(bad)
+    text = str(e.value)
+    assert message in text
+    assert text.count(". ") == 0 and "\n" not in text
+    if "colour" not in bad:
+        with pytest.raises(ValueError):
+            PlannerPlayer(**{k: v for k, v in bad.items()})
+
+
+def test_spec_values_convert_and_every_setting_has_help():
+    cfg = PlannerConfig.from_mapping({"rank": "2", "spin": "true", "noise_samples": "6", "table": "pool-9ft"})
+    assert cfg.rank == 2.0 and cfg.spin is True and cfg.noise_samples == 6 and cfg.table == "pool-9ft"
+    helps = PlannerConfig.help()
+    assert set(helps) == set(PlannerConfig.keys()) and all(len(h) > 10 for h in helps.values())
+    with pytest.raises(ValueError, match="vector"):
+        PlannerPlayer(spin=True).act(np.zeros((1, 75)), random_balls([1]), np.random.default_rng(0))
+
+
+def test_execution_noise_model():
+    n = ExecutionNoise(2.0)
+    assert n.sigma_angle == pytest.approx(2 * SIGMA_PHI) and n.sigma_power == pytest.approx(2 * SIGMA_V / 6.0)
+    assert SIGMA_TIP == pytest.approx(0.0005 / R) and n.sigmas()["theta"] == pytest.approx(0.2)
+    rng = np.random.default_rng(1)
+    B = 20000
+    p, a, th, ta, tb = n.perturb(rng, np.full(B, 0.5), np.full(B, 1.0), np.full(B, 5.0), np.zeros(B), np.zeros(B))
+    assert np.std(a) == pytest.approx(2 * SIGMA_PHI, rel=0.03)
+    assert np.std(p * 6.0) == pytest.approx(2 * SIGMA_V, rel=0.03)
+    assert np.std(ta) == pytest.approx(2 * SIGMA_TIP, rel=0.03)
+    assert np.std(th) == pytest.approx(0.2, rel=0.03)
+    # only what is given is perturbed; bounds hold
+    p2, a2, th2, ta2, tb2 = ExecutionNoise(50.0).perturb(rng, np.full(B, 0.99), np.zeros(B), None, np.full(B, 0.9),
+                                                        np.zeros(B))
+    assert th2 is not None and (p2 <= 1).all() and (p2 >= 0).all() and (np.hypot(ta2, tb2) <= 0.95 + 1e-12).all()
+    assert ExecutionNoise(1.0).perturb(rng, [0.5], [0.0])[2:] == (None, None, None)
+    p0, a0 = ExecutionNoise(0.0).perturb(rng, [0.3], [1.0])[:2]
+    assert p0[0] == pytest.approx(0.3) and a0[0] == pytest.approx(1.0)
+    # one generator for the batch draws the rows in order, the same as one generator per row would in turn
+    g = np.random.default_rng(7)
+    one = ExecutionNoise(1.0).perturb(np.random.default_rng(3), np.full(4, 0.5), np.zeros(4))
+    rows = ExecutionNoise(1.0).perturb([np.random.default_rng(3)] * 4, np.full(4, 0.5), np.zeros(4))
+    np.testing.assert_array_equal(one[0], rows[0])
+    assert generator_for(g, 3) is g and generator_for([g, g], 1) is g
+    with pytest.raises(ValueError, match="finite number >= 0"):
+        ExecutionNoise(-1.0)
+    with pytest.raises(ValueError, match="one per table"):
+        ExecutionNoise(1.0).perturb([g], [0.5, 0.5], [0.0, 0.0])
+
+
+def test_planner_at_rank_1_pots_far_more_than_the_expert_and_rank_8_less():
+    # Held-out random layouts (the evaluation protocol), the first 8 shots of
+    # 12 games per player: n = 96 shots each, the same layouts for all.
+    #
+    # Early shots, with many reds about, are the easiest of a game: measured
+    # on these first 8 shots (seeds 3-5, 64 shots each) the paper's expert
+    # potted 11-20%, the random player 28-34%, the planner 97-100% at rank 1
+    # and 70-80% at rank 8; a player that never strikes pots none.
+    #
+    # Rank 1 must pot >= 60% and beat the expert by 40 points. A player that
+    # pots 35% (above the random player's best) would need >= 58 of 96 where
+    # it expects 34 (sd 4.7): z > 5, p < 1e-6 treating shots as independent;
+    # shots of a game are correlated, but even counting each of the 12 games
+    # as one all-or-nothing trial at 35%, 60% of games (>= 8 of 12) comes up
+    # with p ~ 0.02, and a game is far from all-or-nothing.
+    #
+    # Rank 8 must pot at least 10 points less than rank 1. The measured gap
+    # is 20-30 points; with 96 shots each the standard error of the
+    # difference is about 0.047 at the worst (p = 0.75 vs 0.98), so the true
+    # gap clears the margin by > 3 standard errors, while a player whose pot
+    # rate did not fall with its rank (noise not applied, or not by rank)
+    # would need a 10-point fluctuation, > 2 standard errors, and the shared
+    # layouts make the two samples positively correlated, which shrinks that
+    # chance further.
+    kw = dict(games=12, seed=3, layouts="random", max_shots=8, num_envs=12)
+    r1 = evaluate_player(PlannerPlayer(rank=1.0), **kw)
+    r8 = evaluate_player(PlannerPlayer(rank=8.0), **kw)
+    ex = evaluate_player(ExpertPlayer(rank=1.0), **kw)
+    p1, p8, pe = (r.metrics["pot_rate"]["mean"] for r in (r1, r8, ex))
+    assert r1.shots >= 90 and r8.shots >= 90
+    assert p1 >= 0.60, p1
+    assert p1 >= pe + 0.40, (p1, pe)
+    assert p1 >= p8 + 0.10, (p1, p8)
