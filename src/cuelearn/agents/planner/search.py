@@ -33,206 +33,25 @@ likely, and one-cushion banks (red off a rail) and kicks (white off a rail)
 when even less does; their cue angles come from a small grid around the
 mirror-image aim, simulated on the full table.
 """
-
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
-from ...physics import POCKETED, SLIDING, STATIONARY, BallState, Table, get_table, simulate_batch
-from ...physics.params import BallParams, CueParams
+from ...physics import POCKETED, SLIDING, BallState, simulate_batch
 from ..noise import ExecutionNoise, check_rng, generator_for
 from . import geometry as geo
+from .candidates import CandidateShots
 from .config import PlannerConfig
+from .shots import (_IDS, _P, BALL_SPEED, KIND_BANK, KIND_DIRECT, KIND_FALLBACK, KIND_KICK, KIND_NAMES, N_BALLS,
+                    RED_SHARE, Plan, Rows, _wrap, ghost_angle, launch_for, speed_after, table_model, window_grid)
 
 __all__ = ["Planner", "Plan", "KIND_NAMES"]
 
-KIND_DIRECT, KIND_SAFETY, KIND_BANK, KIND_KICK, KIND_FALLBACK = range(5)
-KIND_NAMES = ("pot", "safety", "bank", "kick", "fallback")
 
-N_BALLS = 16  # white + 15 reds, the game's BALL_IDS order
-_IDS = ("white",) + tuple(f"r{i}" for i in range(1, 16))
-
-_P = BallParams()
-_CUE = CueParams()
-MU_S_G = _P.u_s * _P.g
-MU_R_G = _P.u_r * _P.g
-BALL_SPEED = 2.0 / (1.0 + _P.m / _CUE.M)  # ball speed per unit cue speed (centre hit)
-RED_SHARE = 0.5 * (1.0 + _P.e_b)           # the red's share of the normal speed at a full hit
-
-
-def _frozen(rows, c):
-    a = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, c))
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class TableModel:
-    """What the planner needs of a table, built once per table."""
-
-    table: Table
-    open_table: Table
-    plines: np.ndarray
-    npl: np.ndarray
-    pcirc: np.ndarray
-    npc: np.ndarray
-    rails: np.ndarray  # (4, 3): a ball centre bouncing off rail r moves on n . x = c; rows (nx, ny, c)
-    head: np.ndarray   # where the planner assumes a potted white is put back
-
-
-@lru_cache(maxsize=None)
-def table_model(name: str) -> TableModel:
-    t = get_table(name)
-    empty = Table("open", 1000.0, 1000.0, t.cushion_height, _frozen([], 8), (), _frozen([], 3), (),
-                  _frozen([], 4), (), {})
-    pl, npl, pc, npc = geo.pocket_elements(t)
-    R = _P.R
-    rails = np.array([[1.0, 0.0, R], [1.0, 0.0, t.width - R], [0.0, 1.0, R], [0.0, 1.0, t.length - R]])
-    return TableModel(t, empty, pl, npl, pc, npc, rails, np.array([t.width / 2, t.length / 4]))
-
-
-@lru_cache(maxsize=None)
-def window_grid(name: str, radius_scale: float) -> np.ndarray:
-    """The pocket-window lookup grid of a table (``geometry.window_grid``),
-    computed once per process (about a second on two cores)."""
-    m = table_model(name)
-    t = m.table
-    g = geo.window_grid(t.width, t.length, geo.GRID_STEP, t.pockets, m.plines, m.npl, m.pcirc, m.npc,
-                        _P.R * radius_scale)
-    g.setflags(write=False)
-    return g
-
-
-# ---------------------------------------------------------------------- speeds
-
-
-def speed_after(v0, d):
-    """Speed (m/s) of a ball sent off at v0 without spin after d metres (slide, then roll)."""
-    v0 = np.asarray(v0, dtype=np.float64)
-    d = np.asarray(d, dtype=np.float64)
-    slide = 12.0 * v0 * v0 / (49.0 * MU_S_G)
-    s2 = v0 * v0 - 2.0 * MU_S_G * d
-    r2 = (5.0 / 7.0 * v0) ** 2 - 2.0 * MU_R_G * (d - slide)
-    return np.sqrt(np.maximum(0.0, np.where(d <= slide, s2, r2)))
-
-
-def launch_for(v, d):
-    """Launch speed that leaves a ball (no spin) with speed v after d metres."""
-    v = np.asarray(v, dtype=np.float64)
-    d = np.asarray(d, dtype=np.float64)
-    v_slide = np.sqrt(v * v + 2.0 * MU_S_G * d)
-    ok = d <= 12.0 * v_slide ** 2 / (49.0 * MU_S_G)
-    v_roll = np.sqrt((v * v + 2.0 * MU_R_G * d) / (25.0 / 49.0 + 24.0 * _P.u_r / (49.0 * _P.u_s)))
-    return np.where(ok, v_slide, v_roll)
-
-
-def _clear(a, b, others, d):
-    """True when every centre in ``others`` lies at least d from the segment [a, b]."""
-    if others.size == 0:
-        return True
-    seg = b - a
-    L2 = float(seg @ seg)
-    s = np.clip(((others - a) @ seg) / max(L2, 1e-12), 0.0, 1.0)
-    diff = others - (a + s[:, None] * seg)
-    return bool(np.all(diff[:, 0] ** 2 + diff[:, 1] ** 2 >= d * d))
-
-
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def red_direction(w, phi, p, R=_P.R):
-    """Vectorised ``geometry._red_direction``: (N,) directions, NaN for a miss."""
-    dx, dy = np.cos(phi), np.sin(phi)
-    rx, ry = p[:, 0] - w[:, 0], p[:, 1] - w[:, 1]
-    along = rx * dx + ry * dy
-    b = rx * dy - ry * dx
-    h = 4.0 * R * R - b * b
-    ok = (h > 0) & (along > 0)
-    s = along - np.sqrt(np.maximum(h, 0.0))
-    cx, cy = w[:, 0] + s * dx, w[:, 1] + s * dy
-    out = np.arctan2(p[:, 1] - cy, p[:, 0] - cx)
-    return np.where(ok, out, np.nan)
-
-
-def ghost_angle(w, p, aim, R=_P.R):
-    """Cue angle from w to the ghost ball that sends the red at p along ``aim``,
-    and the gain d(red direction)/d(cue angle) there."""
-    gx = p[:, 0] - 2.0 * R * np.cos(aim)
-    gy = p[:, 1] - 2.0 * R * np.sin(aim)
-    phi = np.arctan2(gy - w[:, 1], gx - w[:, 0])
-    d = 1e-5
-    g = _wrap(red_direction(w, phi + d, p) - red_direction(w, phi - d, p)) / (2 * d)
-    return phi, g
-
-
-# ---------------------------------------------------------------------- rows
-
-
-class Rows:
-    """A structure of arrays: one row per shot considered (any table)."""
-
-    FIELDS = ("tab", "kind", "red", "pocket", "prob", "aim", "half", "gain", "L1", "L2", "coscut",
-              "V0", "phi", "theta", "a", "b", "ok")
-
-    def __init__(self, **cols):
-        n = len(next(iter(cols.values()))) if cols else 0
-        for f in self.FIELDS:
-            v = cols.get(f)
-            if v is None:
-                v = np.zeros(n, dtype=bool if f == "ok" else (np.int64 if f in ("tab", "kind", "red", "pocket")
-                                                              else np.float64))
-                if f == "ok":
-                    v[:] = True
-            setattr(self, f, np.asarray(v))
-
-    def __len__(self):
-        return int(self.tab.shape[0])
-
-    def take(self, idx) -> "Rows":
-        return Rows(**{f: getattr(self, f)[idx] for f in self.FIELDS})
-
-    @staticmethod
-    def concat(parts) -> "Rows":
-        parts = [p for p in parts if len(p)]
-        if not parts:
-            return Rows(**{f: np.zeros(0, dtype=np.int64 if f in ("tab", "kind", "red", "pocket") else
-                                       (bool if f == "ok" else np.float64)) for f in Rows.FIELDS})
-        return Rows(**{f: np.concatenate([getattr(p, f) for p in parts]) for f in Rows.FIELDS})
-
-    def strikes(self) -> np.ndarray:
-        return np.stack([self.V0, np.degrees(self.phi) % 360.0, self.theta, self.a, self.b], axis=1)
-
-
-@dataclass
-class Plan:
-    """The planned shots of a batch of tables (intended, before execution
-    noise): power in [0, 1], angle (rad), theta (deg), a, b (ball radii), and
-    per table the score the planner expected, the kind of shot
-    (``KIND_NAMES``), its red (0..14, -1 none) and pocket (-1 none)."""
-
-    power: np.ndarray
-    angle: np.ndarray
-    theta: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    score: np.ndarray
-    kind: np.ndarray
-    red: np.ndarray
-    pocket: np.ndarray
-    timings: dict
-    details: dict = None
-
-    def __len__(self):
-        return int(self.power.shape[0])
-
-
-class Planner:
+class Planner(CandidateShots):
     """The search (module docstring) for one ``PlannerConfig``."""
 
     def __init__(self, config: PlannerConfig):
@@ -474,160 +293,6 @@ class Planner:
         ok = np.isfinite(e_cur) & (np.abs(e_cur) < np.maximum(rows.half, 1e-3)) & (travel > rows.L2 + 0.03)
         return rows.take(np.flatnonzero(ok))
 
-    def safeties(self, base, tables):
-        """Safety rows for ``tables``: the white sent at a red it can reach
-        straight, full ball and half ball either side, at two speeds."""
-        pos, _, _, on = base
-        R = self.R
-        parts = []
-        for t in tables:
-            w = pos[t, 0]
-            idx = np.flatnonzero(on[t])
-            if idx.size == 0:
-                continue
-            reds = pos[t, 1 + idx]
-            d = np.hypot(reds[:, 0] - w[0], reds[:, 1] - w[1])
-            good = []
-            for jj in np.argsort(d):
-                j = idx[jj]
-                u = (pos[t, 1 + j] - w) / max(d[jj], 1e-9)
-                contact = pos[t, 1 + j] - 2 * R * u
-                others = np.delete(reds, jj, axis=0)
-                if others.size:
-                    seg = contact - w
-                    L2 = float(seg @ seg)
-                    s = np.clip(((others - w) @ seg) / max(L2, 1e-12), 0, 1)
-                    dist = np.hypot(*(others - (w + s[:, None] * seg)).T)
-                    if np.any(dist < 2 * R + self.cfg.clearance):
-                        continue
-                good.append((j, math.atan2(u[1], u[0]), float(d[jj])))
-                if len(good) >= self.cfg.safeties:
-                    break
-            for j, phi, dd in good:
-                half = math.asin(min(1.0, R / max(dd, 2 * R)))  # a half-ball hit
-                for off in (0.0, -half, half):
-                    for V in (0.8, 1.6):
-                        parts.append((t, j, phi + off, V, dd))
-        if not parts:
-            return Rows.concat([])
-        a = np.array(parts)
-        n = a.shape[0]
-        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_SAFETY), red=a[:, 1].astype(np.int64),
-                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3], L1=a[:, 4])
-
-    def banks(self, base, tables):
-        """One-rail banks: the red sent at its pocket's mirror image in a rail
-        line (the line its centre bounces on), the bounce point on the rail
-        away from the pockets, the white's and the red's paths clear; the
-        cheapest ``kicks`` per table by path length and cut."""
-        pos, _, _, on = base
-        R = self.R
-        m = self.model
-        W, L = m.table.width, m.table.length
-        pockets = m.table.pockets
-        rows = []
-        for t in tables:
-            w = pos[t, 0]
-            cands = []
-            reds_on = np.flatnonzero(on[t])
-            for j in reds_on:
-                p = pos[t, 1 + j]
-                others = pos[t, 1 + reds_on[reds_on != j]]
-                for k in range(pockets.shape[0]):
-                    q = pockets[k, :2]
-                    for (nx, ny, c) in m.rails:
-                        n = np.array([nx, ny])
-                        dp = float(n @ p - c)
-                        dq = float(n @ q - c)
-                        if dp * dq <= 0 or abs(dq) < 0.1:
-                            continue  # the pocket is on that rail, or behind it
-                        qm = q - 2 * dq * n
-                        # bounce point on the rail line
-                        s_ = dp / (dp - float(n @ qm - c))
-                        bp = p + s_ * (qm - p)
-                        along = bp[1] if nx == 1.0 else bp[0]
-                        span = L if nx == 1.0 else W
-                        if along < 0.12 or along > span - 0.12 or abs(along - span / 2) < 0.1:
-                            continue
-                        aim = math.atan2(qm[1] - p[1], qm[0] - p[0])
-                        g = p - 2 * R * np.array([math.cos(aim), math.sin(aim)])
-                        vw = g - w
-                        L1 = math.hypot(*vw)
-                        if L1 < 1e-6:
-                            continue
-                        cosc = (vw[0] * math.cos(aim) + vw[1] * math.sin(aim)) / L1
-                        if cosc < 0.6:
-                            continue
-                        if not (_clear(w, g, others, 2 * R + self.cfg.clearance)
-                                and _clear(p, bp, others, 2 * R + self.cfg.clearance)
-                                and _clear(bp, q, others, 2 * R + self.cfg.clearance)):
-                            continue
-                        L2 = math.hypot(*(qm - p))
-                        cands.append(((L1 + 2 * L2) / cosc, j, k, aim, L1, L2, cosc))
-            cands.sort(key=lambda c: c[0])
-            for _, j, k, aim, L1, L2, cosc in cands[: self.cfg.kicks]:
-                rows.append((t, j, k, aim, L1, L2, cosc))
-        if not rows:
-            return Rows.concat([])
-        a = np.array(rows)
-        n = a.shape[0]
-        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_BANK), red=a[:, 1].astype(np.int64),
-                    pocket=a[:, 2].astype(np.int64), aim=a[:, 3], half=np.full(n, 0.02), L1=a[:, 4],
-                    L2=a[:, 5], coscut=a[:, 6], prob=np.full(n, 0.0))
-
-    def bank_offsets(self, rows):
-        """Each refined bank also aimed 1 and 2 degrees either side (in the
-        red's direction, through the gain): the rebound is not a mirror."""
-        offs = np.radians([-2.0, -1.0, 0.0, 1.0, 2.0])
-        idx = np.repeat(np.arange(len(rows)), offs.size)
-        out = rows.take(idx)
-        d = np.tile(offs, len(rows))
-        g = np.where(np.abs(out.gain) > 1e-6, out.gain, -1.0)
-        out.phi = out.phi + d / g
-        return out
-
-    def kicks(self, base, tables):
-        """One-rail kicks for a white that reaches no red straight: the white
-        sent at the mirror image of a red's centre in a rail line (the red is
-        hit, near full), on a small grid of cue angles and two speeds."""
-        pos, _, _, on = base
-        R = self.R
-        m = self.model
-        W, L = m.table.width, m.table.length
-        parts = []
-        for t in tables:
-            w = pos[t, 0]
-            reds_on = np.flatnonzero(on[t])
-            cands = []
-            for j in reds_on:
-                p = pos[t, 1 + j]
-                others = pos[t, 1 + reds_on[reds_on != j]]
-                for (nx, ny, c) in m.rails:
-                    n = np.array([nx, ny])
-                    dp = float(n @ p - c)
-                    dw = float(n @ w - c)
-                    pm = p - 2 * dp * n
-                    s_ = dw / (dw - float(n @ pm - c))
-                    bp = w + s_ * (pm - w)
-                    along = bp[1] if nx == 1.0 else bp[0]
-                    span = L if nx == 1.0 else W
-                    if along < 0.12 or along > span - 0.12 or abs(along - span / 2) < 0.1:
-                        continue
-                    if not (_clear(w, bp, others, 2 * R) and _clear(bp, p, others, 2 * R)):
-                        continue
-                    cands.append((math.hypot(*(pm - w)), j, math.atan2(pm[1] - w[1], pm[0] - w[0])))
-            cands.sort(key=lambda c: c[0])
-            for dist, j, phi in cands[: self.cfg.kicks]:
-                for off in np.radians([-0.6, -0.3, 0.0, 0.3, 0.6]):
-                    for V in (1.2, 2.2):
-                        parts.append((t, j, phi + off, V, dist))
-        if not parts:
-            return Rows.concat([])
-        a = np.array(parts)
-        n = a.shape[0]
-        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_KICK), red=a[:, 1].astype(np.int64),
-                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3], L1=a[:, 4])
-
     # ------------------------------------------------------------------ the decision
 
     def plan(self, balls_list, rng) -> Plan:
@@ -723,26 +388,6 @@ class Planner:
         tm["total"] = time.perf_counter() - t0
         plan.timings = tm
         return plan
-
-    def _fallback(self, base, tables):
-        """The nearest red, full ball, at a medium speed (any table without a
-        candidate; the white then meets a ball, a red in this game)."""
-        pos, _, _, on = base
-        parts = []
-        for t in tables:
-            idx = np.flatnonzero(on[t])
-            w = pos[t, 0]
-            if idx.size == 0:
-                parts.append((t, -1, math.pi / 2, self.cfg.min_speed))
-                continue
-            d = np.hypot(*(pos[t, 1 + idx] - w).T)
-            j = idx[int(np.argmin(d))]
-            v = pos[t, 1 + j] - w
-            parts.append((t, j, math.atan2(v[1], v[0]), 1.5))
-        a = np.array(parts)
-        n = a.shape[0]
-        return Rows(tab=a[:, 0].astype(np.int64), kind=np.full(n, KIND_FALLBACK), red=a[:, 1].astype(np.int64),
-                    pocket=np.full(n, -1), phi=a[:, 2], V0=a[:, 3])
 
     def _nominal(self, base, win, rows):
         cfg = self.cfg
