@@ -101,6 +101,59 @@ def test_aim_is_not_the_pocket_centre_for_the_rail_shot():
     assert not lo <= centre <= hi
 
 
+def test_geometric_windows_mostly_pot_in_the_physics():
+    # Directions inside a geometric window pot the red in the physics (a lone
+    # red launched along it at 1.5 m/s): reds within 0.9 m of the pocket (a
+    # longer path along a rail can drop into the side pocket it passes), the
+    # inner three quarters of each window. Measured 95.7% of 511 directions;
+    # with the jaw lines left out of the geometry, 76%. The windows are the
+    # planner's first guess only: the simulated windows decide (the edges
+    # use a ball radius of 0.8 R, since the physics pots balls that graze a jaw).
+    m = table_model("pool-7ft")
+    rng = np.random.default_rng(4)
+    pts = np.column_stack([rng.uniform(R + 0.001, W - R - 0.001, 40), rng.uniform(R + 0.001, L - R - 0.001, 40)])
+    pts[:8, 0] = R + 0.001  # some on the rails
+    pts[8:16, 1] = L - R - 0.001
+    win = np.zeros((40, 6, 3))
+    geo.pocket_windows(pts, np.ones(40, bool), TABLE.pockets, m.plines, m.npl, m.pcirc, m.npc, 0.8 * R, win)
+    rows = [(j, k, win[j, k, 0] + f * (win[j, k, 1] - win[j, k, 0])) for j in range(40) for k in range(6)
+            if win[j, k, 1] >= win[j, k, 0] and math.hypot(*(TABLE.pockets[k, :2] - pts[j])) < 0.9
+            for f in np.linspace(0.125, 0.875, 7)]
+    assert len(rows) > 400
+    from cuelearn.physics import SLIDING, BallState, simulate_batch
+
+    n = len(rows)
+    p = np.array([pts[j] for j, _, _ in rows])
+    th = np.array([t for _, _, t in rows])
+    st = BallState(("r",), p[:, None, :], 1.5 * np.stack([np.cos(th), np.sin(th)], 1)[:, None, :],
+                   np.zeros((n, 1, 3)), np.full((n, 1), SLIDING), np.full((n, 1), -1))
+    pk = simulate_batch(TABLE, st, None, -1, validate=False, t_max=20.0).state.pocket[:, 0]
+    potted = pk == np.array([k for _, k, _ in rows])
+    assert potted.mean() >= 0.90, potted.mean()
+
+
+def test_throw_correction_sends_the_red_along_the_aim(noiseless):
+    # a 45-degree cut from a metre: the cue angle the planner plays differs
+    # from the ghost-ball angle (throw), and the red leaves along the aim
+    pl = noiseless.planner
+    from cuelearn.agents.planner.shots import ghost_angle
+
+    lay = constructed("lb", 45.0, red_dist=0.9, white_dist=0.6)
+    base = pl._base([balls_of(lay)])
+    _, tab = pl.geometry(base)
+    rows = pl.direct_candidates(base, tab, 6)
+    rows = rows.take(np.flatnonzero(rows.pocket == 0))
+    assert len(rows) == 1 and math.degrees(math.acos(rows.coscut[0])) > 40
+    shots = pl.refine(base, pl.power_grid(rows, 3), 2)
+    assert len(shots) == 3
+    w, p = base[0][shots.tab, 0], base[0][shots.tab, 1]
+    ghost, _ = ghost_angle(w, p, shots.aim)
+    throw = np.degrees(np.abs(shots.phi - ghost))
+    assert (throw > 0.03).all(), throw
+    ang, _ = pl._open(w, p, shots.strikes())
+    assert np.degrees(np.abs(ang - shots.aim)).max() < 0.02
+
+
 def blocked_layouts():
     # r1: an easy straight pot into lb, but r2 sits on the white's path to it;
     # r3: a fair pot into rt, open.
@@ -147,13 +200,25 @@ def test_teacher_skips_blocked_shots_too(noiseless):
         assert out.first_hit == f"r{plan.red[i] + 1}"
 
 
-@pytest.mark.parametrize("spot", [(0.5, R + 0.001), (R + 0.001, 1.3), (W - R - 0.001, 0.4), (0.3, L - R - 0.001)])
-def test_a_red_tight_on_a_cushion_gets_a_legal_hit(noiseless, spot):
-    # one red on the table, touching-close to a cushion; the white far away
-    white = (W / 2, L / 2 + (0.3 if spot[1] < L / 2 else -0.3))
+@pytest.mark.parametrize("spot, white", [
+    ((0.5, R + 0.001), None), ((R + 0.001, 1.3), None), ((W - R - 0.001, 0.4), None), ((0.3, L - R - 0.001), None),
+    # the white on the same rail: a ghost ball beyond the cushion would be in reach of a grazing cue angle
+    ((0.5, R + 0.01), (0.1, R + 0.005)), ((W - R - 0.012, 1.5), (W - R - 0.004, 1.9)),
+])
+def test_a_red_tight_on_a_cushion_gets_a_legal_hit(noiseless, spot, white):
+    # one red on the table, touching-close to a cushion
+    if white is None:
+        white = (W / 2, L / 2 + (0.3 if spot[1] < L / 2 else -0.3))
     lay = Layout("pool-7ft", {"white": white, "r1": spot})
     plan, (out,) = play_plan(noiseless, [lay])
     assert out.first_hit == "r1"
+    # the geometry proposes no ghost ball the white cannot reach (beyond the cushion)
+    _, tab = noiseless.planner.geometry(noiseless.planner._base([balls_of(lay)]))
+    for k in range(6):
+        o = tab[0, 0, k]
+        if o[geo.C_PROB] > 0:
+            g = np.array(spot) - 2 * R * np.array([math.cos(o[geo.C_AIM]), math.sin(o[geo.C_AIM])])
+            assert R - 1e-6 <= g[0] <= W - R + 1e-6 and R - 1e-6 <= g[1] <= L - R + 1e-6
     # and its teacher mode too
     p, a = decode_actions(noiseless.teach([balls_of(lay)]), "vector")
     assert PoolGame(layout=lay).play(p[0], a[0]).first_hit == "r1"
@@ -168,8 +233,10 @@ def test_same_seed_same_decisions():
     balls = random_balls([11, 12, 13])
     obs = np.zeros((3, 75))
     a1 = player.act(obs, balls, np.random.default_rng(5))
+    s1 = player.last_plan.score.copy()
     a2 = player.act(obs, balls, np.random.default_rng(5))
     np.testing.assert_array_equal(a1, a2)
+    np.testing.assert_array_equal(s1, player.last_plan.score)  # the noise samples were the same too
     # one generator per table: a table's decision does not depend on the others in its batch
     gens = lambda: [np.random.default_rng(100 + i) for i in range(3)]  # noqa: E731
     both = player.execute(balls, gens())
