@@ -41,8 +41,6 @@ class PlannerConfig:
                                   "simulation when it is blended with the noise samples' mean")
     position_weight: float = _f(0.6, "weight of the position: the next shot's estimated success from where "
                                      "the white stops, in units of one red (10 points)")
-    second_option: float = _f(0.0, "weight of a second option in the position value: P1 + w (1 - P1) P2, "
-                                   "P2 the best pot on another red")
     white_penalty: float = _f(20.0, "points taken off a simulated outcome that pots the white, on top of "
                                    "the game's -8")
     rank_floor: float = _f(0.5, "smallest noise rank the geometric success estimate assumes (keeps it "
@@ -80,7 +78,7 @@ class PlannerConfig:
             elif isinstance(f.default, str) and not isinstance(v, str):
                 raise ValueError(f"planner setting {f.name} must be a string, got {v!r}")
         nonneg = ("rank", "prior_weight", "position_weight", "white_penalty", "rank_floor", "model_sigma_deg",
-                  "min_prob", "clearance", "second_option", "safety_threshold", "kick_threshold", "spin_tip", "spin_theta")
+                  "min_prob", "clearance", "safety_threshold", "kick_threshold", "spin_tip", "spin_theta")
         for name in nonneg:
             if getattr(self, name) < 0:
                 raise ValueError(f"planner setting {name} must be a finite number >= 0, got {getattr(self, name)!r}")

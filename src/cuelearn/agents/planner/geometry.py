@@ -390,12 +390,9 @@ def shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, m
 
 
 @njit(cache=True)
-def best_prob(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, tab,
-              second=0.0):
-    """The best direct shot's P1 (``shot_table`` with blockers), checking the
-    paths of the shots in order of their unblocked P only until one is clear;
-    with ``second`` > 0, P1 + second (1 - P1) P2, P2 the best clear shot on
-    another red (a second option)."""
+def best_prob(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, tab):
+    """The best direct shot's P (``shot_table`` with blockers), checking the
+    paths of the shots in order of their unblocked P only until one is clear."""
     shot_table(white, reds, on, win, R, width, length, sigma_phi, sigma_model, min_cos_cut, clearance, tab, False)
     n = reds.shape[0]
     K = win.shape[1]
@@ -406,29 +403,19 @@ def best_prob(white, reds, on, win, R, width, length, sigma_phi, sigma_model, mi
     order = np.argsort(-flat)
     block = 2.0 * R + clearance
     block2 = block * block
-    p1 = 0.0
-    j1 = -1
     for q in range(order.size):
         i = order[q]
         p = flat[i]
         if p <= 0.0:
-            break
+            return 0.0
         j = i // K
-        if j == j1:
-            continue
         k = i % K
         o = tab[j, k]
         gx = reds[j, 0] - 2.0 * R * math.cos(o[C_AIM])
         gy = reds[j, 1] - 2.0 * R * math.sin(o[C_AIM])
         if _clear(j, o[C_AIM], o[C_L2], white[0], white[1], gx, gy, reds, on, block2):
-            if j1 < 0:
-                p1 = p
-                j1 = j
-                if second <= 0.0:
-                    return p1
-            else:
-                return p1 + second * (1.0 - p1) * p
-    return p1
+            return p
+    return 0.0
 
 
 GRID_STEP = 0.01  # m, cell of the window lookup grid for the position values
@@ -492,7 +479,7 @@ def window_lookup(grid, step, pockets, k, x, y):
 
 @njit(cache=True, parallel=True)
 def position_values(whites, reds, on, row_table, base_reds, base_win, grid, step, pockets, R, width, length,
-                    sigma_phi, sigma_model, min_cos_cut, clearance, second):
+                    sigma_phi, sigma_model, min_cos_cut, clearance):
     """(S,) best direct-shot P from each of S tables (whites (S, 2), reds
     (S, n, 2), on (S, n)); 1 where no red is left. Row s belongs to table
     ``row_table[s]``: a red that has not moved from ``base_reds[t]`` keeps its
@@ -530,7 +517,7 @@ def position_values(whites, reds, on, row_table, base_reds, base_win, grid, step
             continue
         tab = np.empty((n, K, N_COLS))
         out[s] = best_prob(whites[s], reds[s], on[s], win, R, width, length, sigma_phi, sigma_model, min_cos_cut,
-                           clearance, tab, second)
+                           clearance, tab)
     return out
 
 

@@ -184,7 +184,7 @@ class Planner(CandidateShots):
                                    tab.astype(np.int64), np.ascontiguousarray(pos[:, 1:]), win,
                                    self.grid, geo.GRID_STEP, m.table.pockets, self.R, m.table.width,
                                    m.table.length, self.sigma_phi, self.sigma_model, self.min_cos_cut,
-                                   self.cfg.clearance, self.cfg.second_option)
+                                   self.cfg.clearance)
 
     # ------------------------------------------------------------------ stages
 
