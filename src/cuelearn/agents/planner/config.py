@@ -61,7 +61,9 @@ class PlannerConfig:
     kicks: int = _f(4, "bank and kick shots per table")
     spin_tip: float = _f(0.4, "tip offset (ball radii) of the follow, draw and side options (spin)")
     spin_theta: float = _f(8.0, "cue elevation (deg) of the elevated options (spin)")
-    spin_shots: int = _f(4, "best centre-ball shots per table expanded into the spin options (spin)")
+    spin_shots: int = _f(8, "best centre-ball shots per table expanded into the spin options (spin)")
+    spin_speeds: int = _f(3, "cue speeds per spin option: the centre-ball shot's, or that many from 0.7 to 1.4 "
+                             "times it (spin)")
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -85,6 +87,8 @@ class PlannerConfig:
         for name in ("candidates", "powers", "finalists", "noise_samples", "noise_rounds"):
             if getattr(self, name) < 1:
                 raise ValueError(f"planner setting {name} must be a whole number >= 1, got {getattr(self, name)!r}")
+        if self.spin_speeds < 1:
+            raise ValueError(f"planner setting spin_speeds must be a whole number >= 1, got {self.spin_speeds!r}")
         for name in ("refine_iters", "window_steps", "safeties", "kicks", "spin_shots"):
             if getattr(self, name) < 0:
                 raise ValueError(f"planner setting {name} must be a whole number >= 0, got {getattr(self, name)!r}")

@@ -45,7 +45,7 @@ from ..noise import ExecutionNoise, check_rng, generator_for
 from . import geometry as geo
 from .candidates import CandidateShots
 from .config import PlannerConfig
-from .shots import (_IDS, _P, BALL_SPEED, KIND_BANK, KIND_DIRECT, KIND_FALLBACK, KIND_KICK, KIND_NAMES, N_BALLS,
+from .shots import (_IDS, _P, BALL_SPEED, KIND_BANK, KIND_DIRECT, KIND_FALLBACK, KIND_NAMES, N_BALLS,
                     RED_SHARE, Plan, Rows, _wrap, ghost_angle, launch_for, speed_after, table_model, window_grid)
 
 __all__ = ["Planner", "Plan", "KIND_NAMES"]
@@ -394,8 +394,7 @@ class Planner(CandidateShots):
         if len(rows) == 0:
             return rows, np.zeros(0)
         r = self._full(base, rows.tab, rows.strikes())
-        target = np.where((rows.kind == KIND_DIRECT) | (rows.kind == KIND_BANK) | (rows.kind == KIND_KICK),
-                          rows.red, -1)
+        target = np.where((rows.kind == KIND_DIRECT) | (rows.kind == KIND_BANK), rows.red, -1)
         reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, rows.tab, r, target)
         val = self.values(base, win, rows.tab, wpos, rpos, ron)
         prob = np.where(rows.kind == KIND_DIRECT, geo.erf_array(rows.half / (self._sigma_red(rows) * math.sqrt(2))),
@@ -410,10 +409,12 @@ class Planner(CandidateShots):
         potted = direct & tgt
         prior = reward - pen + pos_term
         prior = np.where(potted, prob * (reward - pen) + (1 - prob) * (0.5 - 8.0 * white - pen) + pos_term, prior)
-        # a bank or kick that pots counts at a third of its value (it is far less sure)
-        bk = (rows.kind == KIND_BANK) | (rows.kind == KIND_KICK)
-        prior = np.where(bk & tgt, (reward - pen) / 3.0 + pos_term, prior)
-        prior = np.where(bk & ~tgt, -5.0, prior)  # a bank or kick that misses even without noise
+        # a bank that pots counts at a third of its value (it is far less sure);
+        # one that misses even without noise is dropped (kicks, which only aim
+        # to hit a red, are scored as safeties are: as they come out)
+        bank = rows.kind == KIND_BANK
+        prior = np.where(bank & tgt, (reward - pen) / 3.0 + pos_term, prior)
+        prior = np.where(bank & ~tgt, -5.0, prior)
         # a direct pot whose nominal shot misses: the geometry was wrong (a kiss, a rattle)
         prior = np.where(direct & ~tgt, reward - pen + pos_term - 2.0, prior)
         return rows, prior
@@ -521,13 +522,16 @@ class Planner(CandidateShots):
         s, e = cfg.spin_tip, cfg.spin_theta
         options = [(0.0, 0.0, s), (0.0, 0.0, -s), (0.0, s * 0.8, 0.0), (0.0, -s * 0.8, 0.0),
                    (e, 0.0, s), (e, 0.0, -s), (0.0, 0.6 * s, 0.6 * s), (0.0, -0.6 * s, -0.6 * s)]
+        mults = [1.0] if cfg.spin_speeds == 1 else list(np.geomspace(0.7, 1.4, cfg.spin_speeds))
         parts = []
-        for th, a, b in options:
-            o = seeds.take(np.arange(len(seeds)))
-            o.theta = np.full(len(o), th)
-            o.a = np.full(len(o), a)
-            o.b = np.full(len(o), b)
-            parts.append(o)
+        for mult in mults:
+            for th, a, b in options:
+                o = seeds.take(np.arange(len(seeds)))
+                o.theta = np.full(len(o), th)
+                o.a = np.full(len(o), a)
+                o.b = np.full(len(o), b)
+                o.V0 = np.clip(o.V0 * mult, cfg.min_speed, 0.95 * cfg.max_speed)
+                parts.append(o)
         more = Rows.concat(parts)
         more = self.refine(base, more, max(cfg.refine_iters, 2))
         more, prior_more = self._nominal(base, win, more)
