@@ -166,11 +166,12 @@ def plot(results: dict, path: Path) -> None:
         lo = np.array([r[metric]["ci95"][0] for r in rows]) * scale
         hi = np.array([r[metric]["ci95"][1] for r in rows]) * scale
         a.errorbar(x, m, yerr=[m - lo, hi - m], marker="o", capsize=3, label="planner")
-        for name, style in (("expert", "s--"), ("random", "^:")):
+        for name, ls, where in (("expert", "--", 0), ("random", ":", -1)):
             if name in results.get("baselines", {}):
                 v = results["baselines"][name][metric]["mean"] * scale
-                a.axhline(v, ls=style[1:], color="gray", lw=1)
-                a.text(x[-1], v, f" {name}", va="bottom", ha="right", fontsize=8, color="gray")
+                a.axhline(v, ls=ls, color="gray", lw=1)
+                a.text(x[where], v, f" {name} ", va="bottom", ha="left" if where == 0 else "right", fontsize=8,
+                       color="gray")
         a.set_xticks(x, [f"{r:g}" for r in ranks])
         a.set_xlabel("rank (tournament noise magnitude)")
         a.set_ylabel(label)

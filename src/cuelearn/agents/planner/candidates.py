@@ -19,7 +19,9 @@ class CandidateShots:
 
     def safeties(self, base, tables):
         """Safety rows for ``tables``: the white sent at a red it can reach
-        straight, full ball and half ball either side, at two speeds."""
+        straight, full ball and half ball either side, at two speeds, and with
+        ``break_reds`` or more reds on the table (a rack, a cluster) also hard
+        (``break_speed``), to open the reds up."""
         pos, _, _, on = base
         R = self.R
         parts = []
@@ -46,10 +48,11 @@ class CandidateShots:
                 good.append((j, math.atan2(u[1], u[0]), float(d[jj])))
                 if len(good) >= self.cfg.safeties:
                     break
+            speeds = (0.8, 1.6) + ((self.cfg.break_speed,) if idx.size >= self.cfg.break_reds else ())
             for j, phi, dd in good:
                 half = math.asin(min(1.0, R / max(dd, 2 * R)))  # a half-ball hit
                 for off in (0.0, -half, half):
-                    for V in (0.8, 1.6):
+                    for V in speeds:
                         parts.append((t, j, phi + off, V, dd))
         if not parts:
             return Rows.concat([])

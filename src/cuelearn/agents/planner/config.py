@@ -54,9 +54,12 @@ class PlannerConfig:
                                          "pots some balls that graze a jaw)")
     min_speed: float = _f(0.4, "smallest cue speed tried (m/s)")
     max_shot_speed: float = _f(5.5, "largest cue speed of the usual power grid (m/s)")
-    safety_threshold: float = _f(0.35, "when no pot's estimate reaches this, safety shots (hit a red, keep "
-                                       "the white safe) and kicks join the candidates")
+    safety_threshold: float = _f(0.35, "when no pot's estimate reaches this, safety shots (hit a red, the "
+                                       "white's position scored as ever) join the candidates")
     safeties: int = _f(4, "reds per table tried as safety shots")
+    break_reds: int = _f(10, "with this many reds or more on the table, safety shots are also tried hard "
+                             "(a break, opening a cluster)")
+    break_speed: float = _f(4.5, "cue speed (m/s) of those hard safety shots")
     kick_threshold: float = _f(0.15, "when no pot's estimate reaches this, one-cushion banks and kicks join")
     kicks: int = _f(4, "bank and kick shots per table")
     spin_tip: float = _f(0.4, "tip offset (ball radii) of the follow, draw and side options (spin)")
@@ -80,7 +83,7 @@ class PlannerConfig:
             elif isinstance(f.default, str) and not isinstance(v, str):
                 raise ValueError(f"planner setting {f.name} must be a string, got {v!r}")
         nonneg = ("rank", "prior_weight", "position_weight", "white_penalty", "rank_floor", "model_sigma_deg",
-                  "min_prob", "clearance", "safety_threshold", "kick_threshold", "spin_tip", "spin_theta")
+                  "min_prob", "clearance", "break_speed", "safety_threshold", "kick_threshold", "spin_tip", "spin_theta")
         for name in nonneg:
             if getattr(self, name) < 0:
                 raise ValueError(f"planner setting {name} must be a finite number >= 0, got {getattr(self, name)!r}")
@@ -89,7 +92,9 @@ class PlannerConfig:
                 raise ValueError(f"planner setting {name} must be a whole number >= 1, got {getattr(self, name)!r}")
         if self.spin_speeds < 1:
             raise ValueError(f"planner setting spin_speeds must be a whole number >= 1, got {self.spin_speeds!r}")
-        for name in ("refine_iters", "window_steps", "safeties", "kicks", "spin_shots"):
+        if not self.break_speed <= self.max_speed:
+            raise ValueError(f"planner setting break_speed must not exceed max_speed, got {self.break_speed!r}")
+        for name in ("refine_iters", "window_steps", "safeties", "kicks", "spin_shots", "break_reds"):
             if getattr(self, name) < 0:
                 raise ValueError(f"planner setting {name} must be a whole number >= 0, got {getattr(self, name)!r}")
         if self.max_speed <= 0:
