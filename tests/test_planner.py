@@ -278,6 +278,7 @@ def test_spec_values_convert_and_every_setting_has_help():
 
 
 def test_execution_noise_model():
+    assert math.degrees(SIGMA_PHI) == pytest.approx(0.125) and SIGMA_V == 0.075
     n = ExecutionNoise(2.0)
     assert n.sigma_angle == pytest.approx(2 * SIGMA_PHI) and n.sigma_power == pytest.approx(2 * SIGMA_V / 6.0)
     assert SIGMA_TIP == pytest.approx(0.0005 / R) and n.sigmas()["theta"] == pytest.approx(0.2)
