@@ -22,16 +22,19 @@ Per decision, for each table:
    reward by the game's rules, the value of the position the white is left
    in (``position_values``: the best next pot's estimate), the white-potted
    risk. With the geometric success estimate this is the shot's prior score.
-5. **Noise samples** (full table): the best ``finalists`` are each played
-   ``noise_samples`` times under the execution noise of the planner's rank
-   (antithetic pairs) and scored by the mean of reward + position; the mean
-   is blended with the prior (``prior_weight`` samples' worth). The best
-   score is played.
+5. **Noise samples** (full table): the best ``finalists`` are played under
+   the execution noise of the planner's rank (antithetic pairs), by
+   successive halving (``noise_rounds``: ``noise_samples`` each, then the
+   better half twice as many more, ...), each scored by the mean of reward +
+   position blended with its prior (``prior_weight`` samples' worth). The
+   best of the last round is played: its many fresh samples keep the choice
+   from favouring shots whose few samples happened to miss their risk.
 
-Safety shots (hit a red, the position scored as ever) join when no pot looks
-likely, and one-cushion banks (red off a rail) and kicks (white off a rail)
-when even less does; their cue angles come from a small grid around the
-mirror-image aim, simulated on the full table.
+Safety shots (hit a red, the position scored as ever; hard ones as well when
+many reds are on the table, a break) join when no pot looks likely, and
+one-rail banks (red off a rail) and kicks (white off a rail) when even less
+does (``candidates``). With ``spin``, the best centre-ball pots are also
+tried with follow, draw, side and elevation (``_spin_stage``).
 """
 from __future__ import annotations
 
