@@ -36,6 +36,7 @@ one-rail banks (red off a rail) and kicks (white off a rail) when even less
 does (``candidates``). With ``spin``, the best centre-ball pots are also
 tried with follow, draw, side and elevation (``_spin_stage``).
 """
+
 from __future__ import annotations
 
 import math
