@@ -57,6 +57,9 @@ def test_evaluate_json_contract(capsys):
     ("random:rank=1", "takes no key 'rank' (keys: none)"),
     ("expert:rank=1,rank=2", "sets rank twice"),
     (":rank=1", "names no player"),
+    ("planner:rank=-1", "rank must have a value >= 0"),
+    ("planner:foo=1", "takes no key 'foo'"),
+    ("planner:spin=maybe", "expected true or false"),
 ])
 def test_bad_player_specs_are_one_sentence(spec, message, capsys):
     assert main(["evaluate", spec, "--games", "1"]) == 2

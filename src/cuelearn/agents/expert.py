@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -172,6 +173,10 @@ class Expert:
                 hi = mid
         V0 = hi * (1.0 + self.m_ball / self.m_cue) / 2.0
         return float(min(1.0, max(self.min_power, V0 / self.max_speed)))
+
+    def actions(self, balls: Sequence[Balls], encoding: str = "vector") -> np.ndarray:
+        """``action`` of each table, (B, action_size)."""
+        return np.stack([self.action(b, encoding) for b in balls])
 
     def action(self, balls: Balls, encoding: str = "vector") -> np.ndarray:
         """The shot in the env's action encoding, (action_size,); a soft shot

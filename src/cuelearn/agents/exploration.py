@@ -61,20 +61,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .noise import SIGMA_PHI, SIGMA_V, reflect01
 from .rng import normal_rows
 
 __all__ = ["Exploration", "SIGMA_PHI", "SIGMA_V", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01"]
 
-SIGMA_PHI = math.radians(0.125)  # rad, tournament noise on the cue angle, per rank unit
-SIGMA_V = 0.075  # m/s, tournament noise on the cue speed, per rank unit
 SIGMA_P_FULL = 0.5  # power spread at confidence 0 (power in [0, 1])
 SIGMA_A_FULL = math.pi  # angle spread at confidence 0 (rad)
-
-
-def reflect01(x: np.ndarray) -> np.ndarray:
-    """Fold values into [0, 1] by reflection at 0 and 1."""
-    y = np.mod(np.asarray(x, dtype=np.float64), 2.0)
-    return np.where(y > 1.0, 2.0 - y, y)
 
 
 @dataclass

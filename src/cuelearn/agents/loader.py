@@ -10,7 +10,8 @@ Spec grammar (the same on every command line: ``evaluate``, ``player-node``,
 * the keys are the fields of that player's spec config (``spec_keys(name)``),
   the values typed as text (``rank=2``, ``greedy=true``).
 
-Examples: ``random``, ``expert:rank=1``, ``runs/neg``, ``runs/neg:rank=2,greedy=true``.
+Examples: ``random``, ``expert:rank=1``, ``planner:rank=2,spin=true``, ``runs/neg``,
+``runs/neg:rank=2,greedy=true``.
 A path that itself contains ``:key=value`` is read as a path when it exists.
 An unknown name, a missing folder, a bad key or value raises ``SpecError``
 (one sentence; the commands exit 2 with it).
@@ -68,16 +69,30 @@ def _random(cfg: RandomSpec, **_) -> Player:
     return RandomPlayer()
 
 
+def _planner(cfg, **_) -> Player:
+    from .planner import PlannerPlayer
+
+    return PlannerPlayer(cfg)
+
+
 def _expert(cfg: ExpertSpec, *, max_speed: float = 6.0, **_) -> Player:
     from .expert import Expert
 
     return ExpertPlayer(Expert.from_config(cfg.expert, max_speed), rank=cfg.rank)
 
 
-# name -> (spec config, builder(config, **context) -> Player). A new player is one line here.
-PLAYERS: dict[str, tuple[type, Callable[..., Player]]] = {
+def _planner_spec():
+    from .planner import PlannerConfig
+
+    return PlannerConfig
+
+
+# name -> (spec config, or a function giving it when importing it costs; builder(config, **context) -> Player).
+# A new player is one line here.
+PLAYERS: dict[str, tuple[Any, Callable[..., Player]]] = {
     "random": (RandomSpec, _random),
     "expert": (ExpertSpec, _expert),
+    "planner": (_planner_spec, _planner),
 }
 
 
@@ -121,8 +136,8 @@ def _spec_config(cls, values: dict[str, str], defaults: dict[str, Any], what: st
             raise SpecError(f"{what}: {key}: {exc}") from None
     try:
         return from_dict(cls, leaf_overrides(cls, given), where=what)
-    except ConfigError as exc:
-        raise SpecError(str(exc)) from None
+    except ValueError as exc:  # ConfigError, or a config's own check across its fields
+        raise SpecError(str(exc).splitlines()[0]) from None
 
 
 def load_player(spec: str, *, learn: bool = False, seed: int | None = None, defaults: dict[str, Any] | None = None,
@@ -146,6 +161,7 @@ def load_player(spec: str, *, learn: bool = False, seed: int | None = None, defa
         if learn:
             raise SpecError(f"the {name} player does not learn; learning needs a run folder or a weights file")
         cls, build = PLAYERS[name]
+        cls = cls if isinstance(cls, type) else cls()
         player = build(_spec_config(cls, values, defaults, f"player spec {spec!r}"), **context)
         player.name = spec
         if table is not None:

@@ -33,8 +33,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..encodings import Balls, decode_actions, encode_shots
-from .exploration import Exploration
 from .expert import Expert
+from .noise import ExecutionNoise
 from .reinforcement import Update
 from .rng import rows
 
@@ -108,7 +108,7 @@ class RandomPlayer(Player):
 
 
 class ExpertPlayer(Player):
-    """The paper's expert (``Expert``) played with a rank's spread."""
+    """The paper's expert (``Expert``) played with the execution noise of a rank (``noise``)."""
 
     name = "expert"
     needs_balls = True
@@ -118,13 +118,12 @@ class ExpertPlayer(Player):
         self.rank = float(rank)
         self.action = action
         self.max_speed = self.expert.max_speed
-        self.noise = Exploration(rank=self.rank, explore=0.0, confidence=1.0, max_speed=self.expert.max_speed)
+        self.noise = ExecutionNoise(self.rank, self.expert.max_speed)
 
     def act(self, obs, balls, rng, tables=None):
         if balls is None:
             raise ValueError("the expert player needs the ball positions of every table")
-        acts = np.stack([self.expert.action(b, "angle") for b in balls])
-        power, angle = decode_actions(acts, "angle")
+        power, angle = decode_actions(self.expert.actions(balls, "angle"), "angle")
         if self.rank > 0:
-            power, angle = self.noise.sample(power, angle, rng)
+            power, angle, *_ = self.noise.perturb(rng, power, angle)
         return encode_shots(power, angle, self.action)

@@ -9,19 +9,41 @@ played in another batch, process or machine plays the same).
 
 from __future__ import annotations
 
+from typing import Sequence, Union
+
 import numpy as np
 
-__all__ = ["rows", "normal_rows", "uniform_rows"]
+__all__ = ["RngLike", "rows", "generator_for", "check_rng", "normal_rows", "uniform_rows"]
+
+RngLike = Union[np.random.Generator, Sequence[np.random.Generator]]
+
+
+def check_rng(rng, n: int) -> None:
+    """ValueError (one sentence) unless ``rng`` is a Generator or a sequence of ``n`` Generators."""
+    if isinstance(rng, np.random.Generator):
+        return
+    try:
+        k = len(rng)
+    except TypeError:
+        raise ValueError(f"rng must be a numpy Generator or a sequence of Generators, got {type(rng).__name__}") \
+            from None
+    if k != n:
+        raise ValueError(f"one generator per table is needed: {n} tables, {k} generators")
+    for g in rng:
+        if not isinstance(g, np.random.Generator):
+            raise ValueError(f"rng must hold numpy Generators, got a {type(g).__name__}")
+
+
+def generator_for(rng: RngLike, row: int) -> np.random.Generator:
+    """The generator row ``row`` draws from: ``rng`` itself when it is one
+    Generator (the rows then draw in table order), else ``rng[row]``."""
+    return rng if isinstance(rng, np.random.Generator) else rng[row]
 
 
 def rows(rng, n: int) -> list[np.random.Generator] | None:
     """The per-table generators of ``rng`` (a sequence of n), or None for one Generator."""
-    if isinstance(rng, np.random.Generator):
-        return None
-    gens = list(rng)
-    if len(gens) != n:
-        raise ValueError(f"one generator per table is needed: {n} tables, {len(gens)} generators")
-    return gens
+    check_rng(rng, n)
+    return None if isinstance(rng, np.random.Generator) else list(rng)
 
 
 def normal_rows(rng, k: int, n: int) -> np.ndarray:

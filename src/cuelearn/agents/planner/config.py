@@ -1,0 +1,105 @@
+"""``PlannerConfig``: every knob of the planner, typed, with a default and a help line.
+
+The fields are flat and of simple types (float, int, bool, str) so that a
+player spec such as ``planner:rank=2,spin=true,noise_samples=16`` maps onto
+them key by key (:meth:`PlannerConfig.from_mapping` converts strings).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+from ...configs import ConfigError, from_dict, leaves, option, parse_text, validate
+from ...physics import TABLE_NAMES
+
+__all__ = ["PlannerConfig"]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    rank: float = option(1.0, "execution noise magnitude in tournament units (0: noiseless); the planner plans "
+                          "under this noise and is played with it", lo=0.0, hi=1000.0)
+    max_speed: float = option(6.0, "cue speed (m/s) at power 1, the game's max_speed", lo=0.0, lo_open=True, hi=20.0)
+    table: str = option("pool-7ft", "table preset", choices=TABLE_NAMES)
+    teacher: bool = option(False, "cheap mode for training targets: geometry and one refinement pass, no "
+                              "full-table simulation, no noise samples")
+    spin: bool = option(False, "also choose cue elevation and tip offsets (theta, a, b) for position play; the "
+                           "shot then needs the full strike (plan()/execute(), not the env's vector action)")
+    tip_noise: bool = option(False, "plan (and execute()) with the tournament noise on theta, a and b as well as "
+                                "on power and angle (always on with spin)")
+    candidates: int = option(16, "pots per table refined by simulation (the best by the geometric estimate)", lo=1, hi=256)
+    powers: int = option(7, "cue speeds tried per pot", lo=1, hi=64)
+    refine_iters: int = option(2, "secant steps correcting the cue angle for throw (open-table simulation)", lo=0, hi=20)
+    window_steps: int = option(5, "bisection steps per edge of a pot's simulated acceptance window", lo=0, hi=20)
+    finalists: int = option(8, "shots per table re-scored over noise samples", lo=1, hi=256)
+    noise_samples: int = option(8, "noise samples per finalist in the first round (antithetic pairs)", lo=1, hi=1024)
+    noise_rounds: int = option(3, "rounds of successive halving: each keeps the better half of the finalists "
+                              "and plays them twice as many more times", lo=1, hi=10)
+    prior_weight: float = option(3.0, "weight, in samples, of the estimate from geometry and the nominal "
+                                  "simulation when it is blended with the noise samples' mean", lo=0.0)
+    position_weight: float = option(0.6, "weight of the position: the next shot's estimated success from where "
+                                     "the white stops, in units of one red (10 points)", lo=0.0)
+    white_penalty: float = option(20.0, "points taken off a simulated outcome that pots the white, on top of "
+                                   "the game's -8", lo=0.0)
+    rank_floor: float = option(0.5, "smallest noise rank the geometric success estimate assumes (keeps it "
+                                "discriminating at rank 0)", lo=0.0)
+    model_sigma_deg: float = option(0.3, "spread (deg) of the red's direction added to the estimate for what "
+                                     "the geometry leaves out", lo=0.0)
+    max_cut_deg: float = option(80.0, "largest cut angle tried (deg)", lo=0.0, lo_open=True, hi=89.999)
+    min_prob: float = option(0.02, "smallest geometric success estimate for a pot to be refined", lo=0.0, hi=1.0)
+    clearance: float = option(0.002, "extra margin (m) beyond 2R for a path to count as clear", lo=0.0, hi=0.1)
+    window_radius_scale: float = option(0.8, "ball radius scale for the geometric pocket windows (the physics "
+                                         "pots some balls that graze a jaw)", lo=0.0, lo_open=True, hi=1.0)
+    min_speed: float = option(0.4, "smallest cue speed tried (m/s)", lo=0.0, lo_open=True)
+    max_shot_speed: float = option(5.5, "largest cue speed of the usual power grid (m/s)", lo=0.0, lo_open=True)
+    safety_threshold: float = option(0.35, "when no pot's estimate reaches this, safety shots (hit a red, the "
+                                       "white's position scored as ever) join the candidates", lo=0.0)
+    safeties: int = option(4, "reds per table tried as safety shots", lo=0, hi=15)
+    break_reds: int = option(10, "with this many reds or more on the table, safety shots are also tried hard "
+                             "(a break, opening a cluster)", lo=0, hi=15)
+    break_speed: float = option(4.5, "cue speed (m/s) of those hard safety shots", lo=0.0)
+    kick_threshold: float = option(0.15, "when no pot's estimate reaches this, one-cushion banks and kicks join", lo=0.0)
+    kicks: int = option(4, "bank and kick shots per table", lo=0, hi=64)
+    spin_tip: float = option(0.4, "tip offset (ball radii) of the follow, draw and side options (spin)", lo=0.0, hi=0.899)
+    spin_theta: float = option(8.0, "cue elevation (deg) of the elevated options (spin)", lo=0.0, hi=59.999)
+    spin_shots: int = option(8, "best centre-ball shots per table expanded into the spin options (spin)", lo=0, hi=64)
+    spin_speeds: int = option(3, "cue speeds per spin option: the centre-ball shot's, or that many from 0.7 to 1.4 "
+                             "times it (spin)", lo=1, hi=16)
+
+    def __post_init__(self) -> None:
+        validate(self, "planner setting ")
+        if not self.break_speed <= self.max_speed:
+            raise ValueError(f"planner setting break_speed must not exceed max_speed, got {self.break_speed!r}")
+        if not 0 < self.min_speed < self.max_shot_speed <= self.max_speed:
+            raise ValueError("planner settings need 0 < min_speed < max_shot_speed <= max_speed (m/s)")
+
+    # ------------------------------------------------------------------ specs
+
+    @classmethod
+    def keys(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def help(cls) -> dict[str, str]:
+        """Setting name -> its one-line help."""
+        return {f.name: f.metadata["help"] for f in fields(cls)}
+
+    @classmethod
+    def from_mapping(cls, values: dict) -> "PlannerConfig":
+        """A config from ``{key: value}``; values may be strings (as in a spec
+        ``planner:rank=2,spin=true``), read as the field's type. ValueError
+        (one sentence) for an unknown key or a value of the wrong kind."""
+        hints = {key: tp for key, _, tp, _ in leaves(cls)}
+        unknown = [k for k in values if k not in hints]
+        if unknown:
+            raise ValueError(f"unknown planner setting {unknown[0]!r}; known: {', '.join(hints)}")
+        kw = {}
+        for key, raw in values.items():
+            try:
+                kw[key] = parse_text(hints[key], raw) if isinstance(raw, str) else raw
+            except ConfigError as exc:
+                raise ValueError(f"planner setting {key}: {exc}") from None
+        return from_dict(cls, kw, where="planner settings")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
