@@ -19,6 +19,7 @@ ALLOWED: dict[str, set[str]] = {name: set(ORDER[:i]) | _BASE for i, name in enum
 ALLOWED["configs"] = set()
 ALLOWED["experiments"] = set(ORDER) | _BASE
 ALLOWED["nodes"] = set(ORDER) | _BASE
+ALLOWED["play"] = set(ORDER) | _BASE  # the browser game: imported by cli.play only
 ALLOWED["cli"] = set(ALLOWED) | {"experiments", "nodes"} | _BASE
 ALLOWED["env"].add("_gymnasium_plugin")  # the registration's strings, kept where the .pth hook finds them
 ALLOWED["_gymnasium_plugin"] = set()
@@ -115,3 +116,11 @@ def test_the_walker_sees_imports():
     deps = _imports(SRC / "agents" / "players.py", top_level_only=True)
     assert "cuelearn.encodings" in deps and "cuelearn.agents.exploration" in deps
     assert "cuelearn.agents.network_player" in _imports(SRC / "experiments" / "train.py", top_level_only=False)
+
+
+def test_only_cli_play_imports_play():
+    """``cuelearn.play`` (the browser game) is a leaf: only ``cli/play.py`` imports it."""
+    importers = sorted(_module_name(p) for p in _sources()
+                       if _layer(_module_name(p)) != "play"
+                       and any(_layer(t) == "play" for t in _imports(p, top_level_only=False)))
+    assert importers == ["cuelearn.cli.play"], importers

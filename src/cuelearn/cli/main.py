@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("demo", "train, evaluate and report on embedded defaults (make demo)"),
     "sim-node": ("sim_node", "run simulator node(s) on the Zenoh graph"),
     "player-node": ("player_node", "run a player node on the Zenoh graph"),
+    "play": ("play", "play the AI in a browser: a web server on this machine (docs/play.md)"),
 }
 
 

@@ -1,0 +1,177 @@
+"""``cuelearn play``: play the project's players in a browser (docs/play.md).
+
+Starts the web server of ``cuelearn.play`` on ``--host``/``--port`` (loopback
+by default) and opens the page unless ``--no-browser``. ``--data`` keeps
+what must survive a restart (the learner, the adaptive ratings, the frames
+played). On first start without ``--learner``, a small learner is trained
+into ``DATA/learner-base`` (``--learner-shots`` shots of the cuelearn
+preset; once). A port in use, a bad host, an unwritable data folder, a bad
+spec: one line on stderr, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+DEFAULT_DATA = "cuelearn-play"
+DEFAULT_LEARNER_SHOTS = 1200
+BASE = "learner-base"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1: this machine only)")
+    parser.add_argument("--port", type=int, default=8765, help="TCP port (default 8765; 0: any free port)")
+    parser.add_argument("--data", default=DEFAULT_DATA, metavar="DIR",
+                        help=f"folder for what survives a restart (default ./{DEFAULT_DATA})")
+    parser.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
+    parser.add_argument("--learner", default=None, metavar="RUN",
+                        help="run folder or weights file the learning opponent starts from (default: a small "
+                             "run trained into DATA/learner-base on first start)")
+    parser.add_argument("--learner-shots", type=int, default=DEFAULT_LEARNER_SHOTS, metavar="N",
+                        help=f"shots of that first-start training (default {DEFAULT_LEARNER_SHOTS})")
+    parser.add_argument("--opponent", action="append", default=[], metavar="SPEC",
+                        help="another player spec to offer (repeatable), e.g. a run folder or expert:rank=5")
+    parser.add_argument("--log-level", default="warning", choices=("debug", "info", "warning", "error"))
+
+
+def _bind(host: str, port: int):
+    """A listening socket on (host, port), or UserError with one sentence."""
+    import socket
+
+    from cuelearn.cli.main import UserError
+
+    if not 0 <= port <= 65535:
+        raise UserError(f"--port must lie in [0, 65535], got {port}")
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise UserError(f"cannot listen on host {host!r}: {getattr(exc, 'strerror', None) or exc}") from None
+    family, kind, proto, _, addr = infos[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(addr)
+        sock.listen(128)
+    except OSError as exc:
+        sock.close()
+        import errno
+
+        if exc.errno == errno.EADDRINUSE:
+            raise UserError(f"port {port} on {host} is in use; give another --port (or stop what listens there)") \
+                from None
+        raise UserError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
+    sock.set_inheritable(True)
+    return sock
+
+
+def _data_folder(path: str):
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from cuelearn.cli.main import UserError
+
+    data = Path(path)
+    if data.exists() and not data.is_dir():
+        raise UserError(f"--data {data} is a file, not a folder")
+    try:
+        data.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=data)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"cannot write into the data folder {data} ({exc.strerror or exc})") from None
+    return data
+
+
+def _first_learner(data, shots: int):
+    """DATA/learner-base: trained once (into a temporary folder, renamed when finished)."""
+    import shutil
+    import sys
+    import time
+
+    from cuelearn.experiments.train import TrainConfig, Trainer
+
+    base = data / BASE
+    if (base / "model.safetensors").is_file():
+        return base
+    partial = data / (BASE + ".partial")
+    if partial.exists():
+        shutil.rmtree(partial)  # a first start that was stopped half-way
+    print(f"cuelearn play: training the learning opponent's first network ({shots} shots, once) ...",
+          file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    config = TrainConfig.preset("cuelearn", shots=shots, seed=0, replay_size=5000, checkpoint_every=shots)
+    Trainer(config, partial).run(progress=False)
+    for extra in ("learning_curve.png", "fig4_games.png", "run.lock"):
+        try:
+            (partial / extra).unlink()
+        except OSError:
+            pass
+    partial.rename(base)
+    print(f"cuelearn play: trained in {time.perf_counter() - t0:.0f} s into {base}", file=sys.stderr, flush=True)
+    return base
+
+
+def run(args: argparse.Namespace) -> int:
+    import logging
+    import threading
+    from pathlib import Path
+
+    from cuelearn.cli.main import UserError
+
+    logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(message)s")
+    if args.learner_shots < 16:
+        raise UserError(f"--learner-shots must be at least 16, got {args.learner_shots}")
+    data = _data_folder(args.data)
+    sock = _bind(args.host, args.port)
+    try:
+        from cuelearn.agents import SpecError
+        from cuelearn.agents.run_folder import RunError
+
+        source = None
+        if args.learner is not None:
+            source = Path(args.learner)
+            if not source.exists():
+                raise UserError(f"--learner {source} does not exist")
+        elif not (data / "learner" / "checkpoint.safetensors").exists():
+            source = _first_learner(data, args.learner_shots)
+        from cuelearn.play.hub import Hub
+
+        try:
+            hub = Hub(data, source, extra=args.opponent)
+        except (SpecError, RunError, ValueError) as exc:
+            raise UserError(str(exc)) from None
+    except BaseException:
+        sock.close()
+        raise
+
+    import uvicorn
+
+    from cuelearn.play.server import WS_MAX_BYTES, create_app
+
+    host, port = sock.getsockname()[:2]
+    shown = f"[{host}]" if ":" in host else host
+    url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '::') else shown}:{port}/"
+    config = uvicorn.Config(create_app(hub), log_level=args.log_level, access_log=False, ws_max_size=WS_MAX_BYTES,
+                            ws_ping_interval=20.0, ws_ping_timeout=20.0, lifespan="off", timeout_graceful_shutdown=2)
+    server = uvicorn.Server(config)
+
+    def ready() -> None:
+        while not server.started and not server.should_exit:
+            threading.Event().wait(0.05)
+        if server.started:
+            print(f"cuelearn play: serving {url} (data in {data})", flush=True)
+            if not args.no_browser:
+                import webbrowser
+
+                webbrowser.open(url)
+
+    threading.Thread(target=ready, daemon=True).start()
+    try:
+        server.run(sockets=[sock])
+    finally:
+        hub.close()
+        sock.close()
+    return 0

@@ -1,0 +1,259 @@
+"""Who the AI is in a frame: a loader spec, the adaptive opponent, or the learner.
+
+An ``Opponent`` is the AI side of one frame. ``begin(frame_id)`` says who
+plays the frame (a ``Player``); the session then tells it what happened
+(``after_ai_shot``, ``after_human_shot``) and how the frame ended (``end``),
+or that it was abandoned (``abandon``: a closed tab or a new game).
+
+* ``PlayerOpponent``: any player the loader builds (``random``,
+  ``expert:rank=1``, a run folder, a later ``planner:rank=1``), a fresh one
+  per frame; a playing network updates its confidence after its shots.
+* ``AdaptiveOpponent``: the ``agents.AdaptivePlayer`` of the human's name
+  (``AdaptiveStore``: one per name, their ``state_dict`` in
+  ``DATA/adaptive.json``, written atomically whenever a frame changes one):
+  ``frame_player`` at the frame's start, ``frame_over`` with the AI's score
+  at its end.
+* ``LearnerOpponent``: the shared learning network (``learner.LearnerStore``).
+
+The adaptive opponent's ladder, until a measured ladder of these players
+ships, is ``PROVISIONAL_LADDER``: the random player and the expert at five
+noise levels, with the Elo that docs/ladder.md measured for them (6,000
+frames, "A measured ladder: the expert at six noise levels").
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..agents import PLAYERS, Player, SpecError, Transition, load_player, parse_spec
+from ..agents.adaptive import AdaptivePlayer
+from ..agents.checkpoint import atomic_write_json
+from ..encodings import encode_shots
+
+__all__ = ["Opponent", "PlayerOpponent", "AdaptiveOpponent", "LearnerOpponent", "AdaptiveStore",
+           "PROVISIONAL_LADDER", "ADAPTIVE_START", "CANDIDATES", "offered_opponents"]
+
+# (spec, Elo): docs/ladder.md's measured table ("expert:R" there is the spec "expert:rank=R" here)
+PROVISIONAL_LADDER: tuple[tuple[str, float], ...] = (
+    ("random", 0.0),
+    ("expert:rank=300", 151.0),
+    ("expert:rank=10", 223.0),
+    ("expert:rank=0", 254.0),
+    ("expert:rank=100", 328.0),
+    ("expert:rank=30", 354.0),
+)
+ADAPTIVE_START = "expert:rank=300"  # the weakest expert: a person starts low and climbs
+
+# what the chooser offers, in order, when each loads: (spec, label)
+CANDIDATES: tuple[tuple[str, str], ...] = (
+    ("adaptive", "Adaptive: plays the ladder rank nearest your level"),
+    ("learner", "Learner: a network that learns while it plays you"),
+    ("planner:rank=1", "Planner, rank 1"),
+    ("expert:rank=300", "Expert, rank 300 (very noisy)"),
+    ("expert:rank=30", "Expert, rank 30"),
+    ("expert:rank=10", "Expert, rank 10"),
+    ("expert:rank=1", "Expert, rank 1"),
+    ("expert:rank=0", "Expert, rank 0 (noiseless)"),
+    ("random", "Random"),
+)
+SPECIAL = ("adaptive", "learner")
+
+
+def offered_opponents(extra=(), learner: bool = True) -> list[dict[str, str]]:
+    """The chooser's list: ``CANDIDATES`` whose spec loads (and ``learner``
+    when there is one), then ``extra`` specs (each must load: SpecError)."""
+    out = []
+    for spec, label in CANDIDATES:
+        if spec == "learner" and not learner:
+            continue
+        if spec not in SPECIAL:
+            try:
+                load_player(spec)
+            except SpecError:
+                continue
+        out.append({"spec": spec, "label": label})
+    for spec in extra:
+        if spec in SPECIAL or any(o["spec"] == spec for o in out):
+            continue
+        load_player(spec)
+        out.append({"spec": spec, "label": spec})
+    return out
+
+
+class Opponent:
+    """The AI side of one frame (module docstring)."""
+
+    spec = "opponent"
+
+    def begin(self, frame_id: int) -> Player:
+        raise NotImplementedError
+
+    def after_ai_shot(self, game: str, obs, action, balls, shot, played) -> None:
+        """The AI's shot ``shot`` (a ``FrameShot``) was played from ``obs``/``balls`` with ``action``."""
+
+    def after_human_shot(self, game: str, before, power: float, angle: float, shot) -> None:
+        """The human's shot (``before``: the ``BallState`` it was played from)."""
+
+    def end(self, game: str, record: dict, ai_side: dict) -> None:
+        """The frame ended (``record``: the frame's record; ``ai_side``: the AI's counts)."""
+
+    def abandon(self) -> None:
+        """The frame will not be finished."""
+
+    def describe(self) -> dict[str, Any]:
+        """What the state message says about the AI (JSON)."""
+        return {}
+
+
+class PlayerOpponent(Opponent):
+    """A player of the loader, its own instance for the frame."""
+
+    def __init__(self, spec: str, player: Player) -> None:
+        self.spec = spec
+        self.player = player
+
+    def begin(self, frame_id: int) -> Player:
+        self.player.reset([0])
+        return self.player
+
+    def after_ai_shot(self, game, obs, action, balls, shot, played) -> None:
+        self.player.observe(Transition(np.asarray(obs)[None], np.asarray(action)[None],
+                                       np.array([shot.outcome.reward]), None if balls is None else [balls],
+                                       np.array([0])))
+
+
+class AdaptiveStore:
+    """One ``AdaptivePlayer`` per player name over ``ranks`` ((spec, Elo)),
+    their states in ``path`` (JSON ``{name: state_dict}``, atomic writes).
+
+    Raises ``ValueError`` (one sentence) when ``path`` is not such a file.
+    """
+
+    def __init__(self, path, ranks=PROVISIONAL_LADDER, start: str = ADAPTIVE_START) -> None:
+        self.path = Path(path)
+        self.ranks = [(spec, load_player(spec), float(elo)) for spec, elo in ranks]
+        self.start = start
+        self.players: dict[str, AdaptivePlayer] = {}
+        self.saved: dict[str, dict] = {}
+        if self.path.exists():
+            try:
+                data = json.loads(self.path.read_text(encoding="utf-8"))
+            except (OSError, UnicodeError, ValueError) as exc:
+                raise ValueError(f"{self.path} is not an adaptive ratings file ({type(exc).__name__})") from None
+            if not isinstance(data, dict) or not all(isinstance(v, dict) for v in data.values()):
+                raise ValueError(f"{self.path} is not an adaptive ratings file (not an object of states by name)")
+            self.saved = data
+
+    def get(self, name: str) -> AdaptivePlayer:
+        ad = self.players.get(name)
+        if ad is None:
+            ad = AdaptivePlayer(self.ranks, start=self.start, name=f"adaptive({name})")
+            state = self.saved.get(name)
+            if state is not None:
+                try:
+                    ad.load_state_dict(state)
+                except (KeyError, TypeError, ValueError):
+                    # another ladder (or an edited file): this name starts again; its old state is
+                    # replaced at the next save
+                    ad = AdaptivePlayer(self.ranks, start=self.start, name=f"adaptive({name})")
+            self.players[name] = ad
+        return ad
+
+    def state(self, name: str) -> dict | None:
+        ad = self.players.get(name)
+        return ad.state_dict() if ad is not None else self.saved.get(name)
+
+    def save(self) -> None:
+        for name, ad in self.players.items():
+            self.saved[name] = ad.state_dict()
+        atomic_write_json(self.path, self.saved)
+
+
+class AdaptiveOpponent(Opponent):
+    """The human's adaptive opponent (``AdaptiveStore.get(name)``)."""
+
+    spec = "adaptive"
+
+    def __init__(self, store: AdaptiveStore, name: str) -> None:
+        self.store = store
+        self.name = name
+        self.adaptive = store.get(name)
+        self.frame_id = None
+        self.playing = None
+
+    def begin(self, frame_id: int) -> Player:
+        self.frame_id = int(frame_id)
+        player = self.adaptive.frame_player(self.frame_id)
+        self.playing = self.adaptive.rank_name
+        player.reset([0])
+        return player
+
+    def end(self, game, record, ai_side) -> None:
+        human = {"human": 1.0, "draw": 0.5, "ai": 0.0}[record["winner"]]
+        self.adaptive.frame_over({"frame": self.frame_id, "score": 1.0 - human})
+        self.store.save()
+
+    def abandon(self) -> None:
+        # forget the frame in flight (the adaptive player keeps, per frame, the rank playing it)
+        getattr(self.adaptive, "_playing", {}).pop(self.frame_id, None)
+
+    def describe(self) -> dict[str, Any]:
+        ad = self.adaptive
+        return {"playing": self.playing, "estimate": round(ad.estimate, 1), "frames": ad.frames,
+                "next": ad.rank_name}
+
+
+class LearnerOpponent(Opponent):
+    """The learning network (``learner.LearnerStore``), shared by every game against it."""
+
+    spec = "learner"
+
+    def __init__(self, store) -> None:
+        self.store = store
+        self.first_shot = None  # the learner's shot count at its first shot of the frame
+
+    def begin(self, frame_id: int) -> Player:
+        return self.store.player
+
+    def after_ai_shot(self, game, obs, action, balls, shot, played) -> None:
+        if self.first_shot is None:
+            self.first_shot = self.store.player.shots
+        self.store.learn(obs, action, shot.outcome.reward, balls, by="ai", game=game,
+                         game_shot=shot.outcome.shot, outcome=shot.outcome, played=played)
+
+    def after_human_shot(self, game, before, power, angle, shot) -> None:
+        reward = shot.outcome.reward
+        if not reward > 0:
+            return
+        from ..encodings import ObservationEncoding, balls_from_state
+        from ..physics import get_table
+
+        p = self.store.player
+        table = get_table(p.table)
+        obs = ObservationEncoding(p.observation, table).encode_batch(before.pos[None], before.motion[None])[0]
+        action = encode_shots([power], [angle], p.action)[0]
+        balls = balls_from_state(before, table) if p.needs_balls else None
+        self.store.learn(obs, action, reward, balls, by="human", game=game, game_shot=shot.outcome.shot,
+                         outcome=shot.outcome, played=(power, angle % (2 * math.pi), power, angle % (2 * math.pi)))
+
+    def end(self, game, record, ai_side) -> None:
+        first = self.store.player.shots if self.first_shot is None else self.first_shot
+        self.store.frame_over(game, dict(ai_side, first_shot=first, cleared=record["ended"] == "cleared"))
+
+    def describe(self) -> dict[str, Any]:
+        info = self.store.info()
+        return {k: info[k] for k in ("shots", "updates", "confidence", "learned_human", "learned_ai", "frames")}
+
+
+def is_builtin(spec: str) -> bool:
+    """A spec naming a builtin player of the loader (no file is read)."""
+    try:
+        name, _ = parse_spec(spec)
+    except SpecError:
+        return False
+    return name in PLAYERS

@@ -1,0 +1,196 @@
+"""One game of ``cuelearn play``: a two-player frame (``game.frame.Frame``)
+between the human (player A) and an AI (player B, an ``opponents.Opponent``).
+
+The rules are the frame's (docs/game.md, "Two-player frames"): the paper's
+rack, visits alternating by the visit rule (a visit goes on while a shot pots
+a red and not the white), the paper's points to whoever played the shot, the
+end when the last red drops or after ``max_shots`` shots of both players;
+the higher total wins, equal totals draw. The physics is the project's
+(``Frame.play`` -> ``physics.simulate``, with the event log recorded), so
+a shot's ``frames`` are the simulated trajectories sampled at
+``FRAME_RATE`` per second of simulated time (``EventLog.state_at``).
+
+Plain synchronous code: the server runs these methods on its game thread
+and sends the messages they return (``protocol``'s shapes, docs/play.md).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from ..encodings import ObservationEncoding, balls_from_state, decode_actions
+from ..game.frame import PLAYER_A, PLAYER_B, Frame
+from .protocol import FRAME_RATE, ProtocolError, balls_json
+
+__all__ = ["GameSession", "HUMAN", "AI", "SIDES", "shot_frames"]
+
+HUMAN = PLAYER_A
+AI = PLAYER_B
+SIDES = ("human", "ai")
+
+
+def shot_frames(events, fps: float = FRAME_RATE, digits: int = 4) -> list[dict]:
+    """``[{"t": T, "balls": {...}}, ...]``: the balls at ``t = k / fps`` s after
+    the strike, k = 0, 1, ..., up to and including the shot's end."""
+    n = int(math.ceil(events.duration * fps - 1e-9)) + 1
+    out = []
+    for k in range(max(n, 1)):
+        t = min(k / fps, events.duration)
+        s = events.state_at(t)
+        out.append({"t": round(t, 4), "balls": balls_json(s.pos, s.motion, digits)})
+    return out
+
+
+class _Side:
+    """What one side did in the frame (counts for logs)."""
+
+    def __init__(self) -> None:
+        self.shots = self.reds = self.white = self.no_hit = 0
+
+    def add(self, outcome) -> None:
+        self.shots += 1
+        self.reds += len(outcome.potted)
+        self.white += int(bool(outcome.white_potted))
+        self.no_hit += int(not outcome.hit_red)
+
+
+class GameSession:
+    """A frame between the human and ``opponent`` (module docstring).
+
+    Args:
+        game_id: the game's id in messages.
+        opponent: the AI's ``Opponent``; ``begin(frame_id)`` is called here.
+        seed: seeds the AI's shot noise (None: fresh entropy).
+        breaker: ``HUMAN`` or ``AI``, who plays the first visit.
+        player: the human's name.
+        frame_id: a number unique among the server's frames (the adaptive
+            opponent keys frames in flight by it).
+        on_end: called with the frame's record when it ends.
+    """
+
+    def __init__(self, game_id: str, opponent, *, seed: int | None = None, breaker: int = HUMAN,
+                 player: str = "guest", frame_id: int = 0, table: str = "pool-7ft", max_shots: int = 300,
+                 on_end: Callable[[dict], None] | None = None) -> None:
+        self.id = game_id
+        self.opponent = opponent
+        self.seed = seed
+        self.player_name = player
+        self.frame = Frame(table, breaker=breaker, max_shots=max_shots)
+        self.table = self.frame.game.table
+        self.rng = np.random.default_rng(seed)
+        self.on_end = on_end
+        self.sides = (_Side(), _Side())
+        self.finished = False
+        self.closed = False  # no more shots (set by close, or by the server to stop an AI visit)
+        self._released = False
+        self.record: dict | None = None
+        self._enc: dict[str, ObservationEncoding] = {}
+        self.ai = opponent.begin(frame_id)
+        self.started = time.time()
+
+    # ------------------------------------------------------------ state
+    @property
+    def turn(self) -> str:
+        return SIDES[self.frame.to_play]
+
+    @property
+    def over(self) -> bool:
+        return self.frame.over
+
+    def winner(self) -> str:
+        h, a = self.frame.points
+        return "human" if h > a else "ai" if a > h else "draw"
+
+    def state_message(self) -> dict:
+        g = self.frame.game
+        msg = {"type": "state", "game": self.id, "balls": balls_json(g.state.pos, g.state.motion),
+               "turn": self.turn, "score": {"human": self.frame.points[HUMAN], "ai": self.frame.points[AI]},
+               "reds_left": g.reds_left, "over": self.over, "shots": g.shots, "max_shots": g.max_shots,
+               "breaker": SIDES[self.frame.breaker], "opponent": self.opponent.spec, "player": self.player_name,
+               "ai": self.opponent.describe()}
+        if self.over:
+            msg["winner"] = self.winner()
+        return msg
+
+    def _obs(self, name: str, state) -> np.ndarray:
+        enc = self._enc.get(name)
+        if enc is None:
+            enc = self._enc[name] = ObservationEncoding(name, self.table)
+        return enc.encode_batch(state.pos[None], state.motion[None])
+
+    def _check(self, side: int) -> None:
+        if self.closed:
+            raise ProtocolError("this game was closed; start a new game")
+        if self.over:
+            raise ProtocolError("the frame is over; start a new game")
+        if self.frame.to_play != side:
+            raise ProtocolError("it is the AI's visit; wait for its shots" if side == HUMAN
+                                else "it is the human's visit")
+
+    # ------------------------------------------------------------ shots
+    def human_shot(self, power: float, angle: float) -> list[dict]:
+        """The human plays (power, angle): ``[shot, state]`` messages (the
+        state says ``over`` and ``winner`` when the frame ended)."""
+        self._check(HUMAN)
+        before = self.frame.game.state.copy()
+        shot = self.frame.play(power, angle, record=True)
+        self.sides[HUMAN].add(shot.outcome)
+        self.opponent.after_human_shot(self.id, before, power, angle, shot)
+        return [self._shot_message("human", power, angle, shot)] + self._after()
+
+    def ai_shot(self) -> list[dict]:
+        """The AI plays one shot of its visit: ``[shot, state]``."""
+        self._check(AI)
+        state = self.frame.game.state
+        p = self.ai
+        obs = self._obs(p.observation, state)
+        balls = [balls_from_state(state, self.table)] if p.needs_balls else None
+        actions = np.asarray(p.act(obs, balls, self.rng, np.array([0])), dtype=np.float64)
+        power, angle = decode_actions(actions, p.action)
+        power, angle = float(power[0]), float(angle[0])
+        last = p.last or {}
+        mean_power = float(last["mean_power"][0]) if "mean_power" in last else power
+        mean_angle = float(last["mean_angle"][0]) if "mean_angle" in last else angle
+        shot = self.frame.play(power, angle, record=True)
+        self.sides[AI].add(shot.outcome)
+        self.opponent.after_ai_shot(self.id, obs[0], actions[0], None if balls is None else balls[0], shot,
+                                    (power, angle, mean_power, mean_angle))
+        return [self._shot_message("ai", power, angle, shot)] + self._after()
+
+    def _shot_message(self, by: str, power: float, angle: float, shot) -> dict:
+        o = shot.outcome
+        ids = self.frame.game.state.ids
+        potted = [b for b in ids if b in o.potted]
+        return {"type": "shot", "game": self.id, "by": by, "power": power, "angle": angle, "reward": o.reward,
+                "potted": potted, "white_potted": bool(o.white_potted), "first_hit": o.first_hit,
+                "shot": o.shot, "duration": round(float(o.result.duration), 4),
+                "frames": shot_frames(o.result.events)}
+
+    def _after(self) -> list[dict]:
+        if self.over and not self.finished:
+            self.finished = True
+            h, a = self.frame.points
+            g = self.frame.game
+            self.record = {"game": self.id, "player": self.player_name, "opponent": self.opponent.spec,
+                           "ai": self.opponent.describe(), "breaker": SIDES[self.frame.breaker],
+                           "points": {"human": h, "ai": a}, "winner": self.winner(), "shots": g.shots,
+                           "shots_human": self.sides[HUMAN].shots, "shots_ai": self.sides[AI].shots,
+                           "ended": "cleared" if g.last is not None and g.last.terminated else "shot limit",
+                           "seed": self.seed, "started": round(self.started, 3), "ended_at": round(time.time(), 3)}
+            s = self.sides[AI]
+            self.opponent.end(self.id, self.record, {"shots": s.shots, "points": a, "reds": s.reds,
+                                                     "white": s.white, "no_hit": s.no_hit})
+            self.record["ai"] = self.opponent.describe()
+            if self.on_end is not None:
+                self.on_end(self.record)
+        return [self.state_message()]
+
+    def close(self) -> None:
+        """The game is dropped (closed tab, new game): an unfinished frame is abandoned."""
+        if not self._released and not self.finished:
+            self.opponent.abandon()
+        self._released = self.closed = True

@@ -1,0 +1,383 @@
+// cuelearn play: the page. It talks to the server only through the WebSocket /ws
+// (messages: docs/play.md) and reads GET /api/opponents for the chooser.
+// Coordinates: the physics frame in metres (x across the table, y along it); the
+// canvas shows the table as the paper's top view: column along y, row along x.
+"use strict";
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const el = {
+    canvas: $("table"), power: $("power"), powerValue: $("power-value"), angle: $("angle"), shoot: $("shoot"),
+    replay: $("replay"), speed: $("speed"), opponent: $("opponent"), newGame: $("new-game"), name: $("player-name"),
+    scoreHuman: $("score-human"), scoreAi: $("score-ai"), turn: $("turn"), reds: $("reds-left"), shots: $("shots"),
+    last: $("last-shot"), aiInfo: $("ai-info"), aiName: $("ai-name"), message: $("message"),
+  };
+  const ctx = el.canvas.getContext("2d");
+  const TWO_PI = 2 * Math.PI;
+
+  const S = {
+    ws: null, hello: null, table: null, bg: null, fps: 60,
+    game: null, balls: null, turn: null, over: false, state: null,
+    queue: [], anim: null, lastShot: null, pending: false, dropped: new Set(),
+    opponents: null, started: false, dragging: false,
+  };
+  // playback statistics (read by tests and bench/bench_play.py): one entry per animation,
+  // the requestAnimationFrame timestamps (ms) of the frames drawn
+  window.cuelearnStats = { animations: [], shots: 0, states: 0, errors: [] };
+
+  // ------------------------------------------------------------------ the connection
+  function connect() {
+    const proto = location.protocol === "https:" ? "wss" : "ws";
+    const ws = new WebSocket(`${proto}://${location.host}/ws`);
+    S.ws = ws;
+    ws.onmessage = (ev) => onMessage(JSON.parse(ev.data));
+    ws.onclose = () => {
+      S.ws = null;
+      setBody("disconnected");
+      say("The connection to the server closed; reload the page to play again.");
+      updateControls();
+    };
+  }
+
+  function send(msg) {
+    if (!S.ws || S.ws.readyState !== WebSocket.OPEN) { say("Not connected to the server."); return false; }
+    S.ws.send(JSON.stringify(msg));
+    return true;
+  }
+
+  function onMessage(m) {
+    if (m.type === "hello") { onHello(m); return; }
+    if (m.type === "error") {
+      S.pending = false;
+      window.cuelearnStats.errors.push(m.error);
+      say(m.error);
+      updateControls();
+      return;
+    }
+    if (m.game && S.dropped.has(m.game)) return;  // a game left for a new one
+    S.queue.push(m);
+    pump();
+  }
+
+  function onHello(m) {
+    S.hello = m;
+    S.table = m.table;
+    S.fps = m.fps || 60;
+    el.canvas.width = m.table.image_width;
+    el.canvas.height = m.table.image_height;
+    const img = new Image();
+    img.onload = () => { S.bg = img; draw(); maybeStart(); };
+    img.src = m.table.image;
+  }
+
+  function maybeStart() {
+    if (S.started || !S.bg || !S.opponents || !S.ws) return;
+    S.started = true;
+    newGame();
+  }
+
+  async function loadOpponents() {
+    try {
+      const r = await fetch("/api/opponents");
+      const data = await r.json();
+      S.opponents = data.opponents;
+      const saved = localStorage.getItem("cuelearn.opponent");
+      for (const o of data.opponents) {
+        const opt = document.createElement("option");
+        opt.value = o.spec;
+        opt.textContent = o.label;
+        el.opponent.appendChild(opt);
+      }
+      const specs = data.opponents.map((o) => o.spec);
+      el.opponent.value = specs.includes(saved) ? saved : (data.default || specs[0]);
+      maybeStart();
+    } catch (e) {
+      say("Could not read the list of opponents from the server.");
+    }
+  }
+
+  // ------------------------------------------------------------------ messages in order
+  function pump() {
+    while (!S.anim && S.queue.length) {
+      const m = S.queue.shift();
+      if (m.type === "shot") { onShot(m); return; }
+      if (m.type === "state") applyState(m);
+    }
+    updateControls();
+  }
+
+  function fmt(p) { return String(Math.round(p * 100) / 100); }
+
+  function applyState(m) {
+    window.cuelearnStats.states += 1;
+    S.state = m;
+    S.game = m.game;
+    S.balls = m.balls;
+    S.turn = m.turn;
+    S.over = m.over;
+    el.scoreHuman.textContent = fmt(m.score.human);
+    el.scoreAi.textContent = fmt(m.score.ai);
+    el.reds.textContent = String(m.reds_left);
+    el.shots.textContent = `${m.shots} of ${m.max_shots}`;
+    const label = (S.opponents || []).find((o) => o.spec === m.opponent);
+    el.aiName.textContent = m.opponent;
+    el.aiInfo.textContent = describeAi(m, label);
+    if (m.over) {
+      el.turn.dataset.turn = "over";
+      const how = m.winner === "human" ? "you win" : m.winner === "ai" ? "the AI wins" : "a draw";
+      el.turn.textContent = `Frame over: ${how} (${fmt(m.score.human)}–${fmt(m.score.ai)})`;
+    } else {
+      el.turn.dataset.turn = m.turn;
+      el.turn.textContent = m.turn === "human" ? "Your shot" : "The AI's shot";
+    }
+    draw();
+  }
+
+  function describeAi(m, label) {
+    const ai = m.ai || {};
+    const parts = [label ? label.label : m.opponent];
+    if (ai.playing) parts.push(`playing ${ai.playing}; your rating estimate ${ai.estimate} Elo after ${ai.frames} frames`);
+    if (ai.shots !== undefined) parts.push(`learned from ${ai.shots} shots (${ai.learned_human} of yours), confidence ${ai.confidence}`);
+    return parts.join(" — ");
+  }
+
+  function onShot(m) {
+    window.cuelearnStats.shots += 1;
+    if (m.by === "human") S.pending = false;
+    S.lastShot = m;
+    const who = m.by === "human" ? "You" : "AI";
+    const what = m.potted.length ? `potted ${m.potted.join(", ")}` : m.first_hit ? `hit ${m.first_hit}` : "hit nothing";
+    el.last.textContent = `${who}: ${what}${m.white_potted ? ", white potted" : ""} (${m.reward >= 0 ? "+" : ""}${fmt(m.reward)})`;
+    animate(m, false);
+  }
+
+  // ------------------------------------------------------------------ playback
+  function animate(shot, replay) {
+    S.anim = { shot, replay, start: null, stamps: [] };
+    setBody("animating");
+    updateControls();
+    requestAnimationFrame(step);
+  }
+
+  function step(ts) {
+    const a = S.anim;
+    if (!a) return;
+    if (a.start === null) a.start = ts;
+    a.stamps.push(ts);
+    const frames = a.shot.frames;
+    const speed = Number(el.speed.value) || 1;
+    const k = Math.floor(((ts - a.start) / 1000) * S.fps * speed);
+    if (k >= frames.length - 1) {
+      draw(frames[frames.length - 1].balls, false);
+      window.cuelearnStats.animations.push({ frames: frames.length, speed, replay: a.replay, stamps: a.stamps });
+      S.anim = null;
+      if (a.replay) draw();
+      pump();
+      return;
+    }
+    draw(frames[k].balls, false);
+    requestAnimationFrame(step);
+  }
+
+  // ------------------------------------------------------------------ drawing
+  function px(x, y) { const t = S.table; return [t.u0 + y * t.scale, t.v0 + x * t.scale]; }
+
+  function canAim() { return canShoot() || (S.turn === "human" && !S.over && !S.anim && S.balls); }
+
+  function draw(balls, aim = true) {
+    if (!S.bg) return;
+    balls = balls || S.balls;
+    ctx.drawImage(S.bg, 0, 0);
+    if (!balls) return;
+    if (aim && canAim()) drawAim(balls);
+    const t = S.table;
+    const r = t.ball_radius * t.scale;
+    for (const id in balls) {
+      const b = balls[id];
+      if (!b) continue;
+      const [u, v] = px(b[0], b[1]);
+      ctx.beginPath();
+      ctx.arc(u, v, r, 0, TWO_PI);
+      ctx.fillStyle = id === "white" ? t.colours.white : t.colours.red;
+      ctx.fill();
+      ctx.lineWidth = 1;
+      ctx.strokeStyle = "rgba(0,0,0,0.45)";
+      ctx.stroke();
+    }
+  }
+
+  // where the white, sent along `angle`, first meets a red (centres 2R apart) or a cushion line
+  function aimTarget(balls, angle) {
+    const t = S.table, R = t.ball_radius, D = 2 * R;
+    const [wx, wy] = balls.white;
+    const dx = Math.cos(angle), dy = Math.sin(angle);
+    let best = Infinity, hit = null;
+    for (const id in balls) {
+      const b = balls[id];
+      if (id === "white" || !b) continue;
+      const px_ = b[0] - wx, py_ = b[1] - wy;
+      const proj = px_ * dx + py_ * dy;
+      if (proj <= 0) continue;
+      const perp2 = px_ * px_ + py_ * py_ - proj * proj;
+      if (perp2 >= D * D) continue;
+      const s = proj - Math.sqrt(D * D - perp2);
+      if (s >= 0 && s < best) { best = s; hit = id; }
+    }
+    let wall = Infinity;
+    if (dx > 1e-12) wall = Math.min(wall, (t.width - R - wx) / dx);
+    if (dx < -1e-12) wall = Math.min(wall, (R - wx) / dx);
+    if (dy > 1e-12) wall = Math.min(wall, (t.length - R - wy) / dy);
+    if (dy < -1e-12) wall = Math.min(wall, (R - wy) / dy);
+    wall = Math.max(wall, 0);
+    return hit && best <= wall ? { s: best, ball: hit } : { s: wall, ball: null };
+  }
+
+  function drawAim(balls) {
+    const angle = Number(el.angle.value);
+    if (!Number.isFinite(angle)) return;
+    const t = S.table, R = t.ball_radius;
+    const [wx, wy] = balls.white;
+    const dx = Math.cos(angle), dy = Math.sin(angle);
+    const target = aimTarget(balls, angle);
+    const gx = wx + dx * target.s, gy = wy + dy * target.s;
+    const [u0, v0] = px(wx, wy), [u1, v1] = px(gx, gy);
+    ctx.save();
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = "rgba(255,255,255,0.75)";
+    ctx.setLineDash([8, 6]);
+    ctx.beginPath(); ctx.moveTo(u0, v0); ctx.lineTo(u1, v1); ctx.stroke();
+    ctx.setLineDash([]);
+    ctx.beginPath(); ctx.arc(u1, v1, R * t.scale, 0, TWO_PI); ctx.stroke();
+    if (target.ball) {  // the object ball leaves along the line of centres
+      const b = balls[target.ball];
+      let ox = b[0] - gx, oy = b[1] - gy;
+      const n = Math.hypot(ox, oy) || 1;
+      ox /= n; oy /= n;
+      const [a0, b0] = px(b[0], b[1]), [a1, b1] = px(b[0] + ox * 0.25, b[1] + oy * 0.25);
+      ctx.strokeStyle = "rgba(255,220,120,0.85)";
+      ctx.beginPath(); ctx.moveTo(a0, b0); ctx.lineTo(a1, b1); ctx.stroke();
+    }
+    // the cue behind the white, drawn back further for more power
+    const power = Number(el.power.value);
+    const gap = R * 1.3 + 0.02 + 0.2 * power;
+    const [c0, d0] = px(wx - dx * gap, wy - dy * gap), [c1, d1] = px(wx - dx * (gap + 0.9), wy - dy * (gap + 0.9));
+    ctx.lineCap = "round";
+    ctx.lineWidth = 6;
+    ctx.strokeStyle = "#c89a5a";
+    ctx.beginPath(); ctx.moveTo(c0, d0); ctx.lineTo(c1, d1); ctx.stroke();
+    ctx.restore();
+  }
+
+  // ------------------------------------------------------------------ controls
+  function canShoot() {
+    return !!(S.ws && S.ws.readyState === WebSocket.OPEN && S.turn === "human" && !S.over && !S.anim &&
+              !S.queue.length && !S.pending && S.balls);
+  }
+
+  function setBody(state) { document.body.dataset.state = state; }
+
+  function updateControls() {
+    el.shoot.disabled = !canShoot();
+    el.replay.disabled = !(S.lastShot && !S.anim);
+    if (!S.ws) return;
+    if (S.anim) setBody("animating");
+    else if (S.over && !S.queue.length) setBody("over");
+    else if (canShoot()) setBody("idle");
+    else if (S.game) setBody("waiting");
+  }
+
+  function say(text) { el.message.textContent = text || ""; }
+
+  function shoot() {
+    if (!canShoot()) return;
+    const power = Number(el.power.value), angle = Number(el.angle.value);
+    if (!Number.isFinite(angle)) { say("The angle must be a number of radians."); return; }
+    if (!(power >= 0 && power <= 1)) { say("The power must lie in [0, 1]."); return; }
+    say("");
+    if (send({ type: "shot", power, angle })) { S.pending = true; updateControls(); }
+  }
+
+  function newGame() {
+    const name = el.name.value.trim() || "guest";
+    localStorage.setItem("cuelearn.player", name);
+    localStorage.setItem("cuelearn.opponent", el.opponent.value);
+    if (S.game) S.dropped.add(S.game);
+    S.queue = [];
+    S.anim = null;
+    S.pending = false;
+    S.lastShot = null;
+    S.game = null;
+    S.turn = null;
+    S.over = false;
+    say("");
+    el.last.textContent = "–";
+    const seed = Math.floor(Math.random() * 2 ** 31);
+    send({ type: "new_game", opponent: el.opponent.value, seed, player: name });
+    updateControls();
+  }
+
+  function setAngle(a) {
+    a = ((a % TWO_PI) + TWO_PI) % TWO_PI;
+    el.angle.value = a.toFixed(4);
+    draw();
+  }
+
+  function setPower(p) {
+    el.power.value = String(Math.min(1, Math.max(0, p)));
+    el.powerValue.textContent = Number(el.power.value).toFixed(2);
+    draw();
+  }
+
+  function pointerAngle(ev) {
+    if (!S.table || !S.balls) return null;
+    const rect = el.canvas.getBoundingClientRect();
+    const col = ((ev.clientX - rect.left) * el.canvas.width) / rect.width;
+    const row = ((ev.clientY - rect.top) * el.canvas.height) / rect.height;
+    const t = S.table;
+    const x = (row - t.v0) / t.scale, y = (col - t.u0) / t.scale;
+    const [wx, wy] = S.balls.white;
+    if (Math.hypot(x - wx, y - wy) < 1e-6) return null;
+    return Math.atan2(y - wy, x - wx);
+  }
+
+  el.canvas.addEventListener("pointerdown", (ev) => {
+    const a = pointerAngle(ev);
+    if (a === null || !canAim()) return;
+    S.dragging = true;
+    el.canvas.setPointerCapture(ev.pointerId);
+    setAngle(a);
+  });
+  el.canvas.addEventListener("pointermove", (ev) => {
+    if (!S.dragging) return;
+    const a = pointerAngle(ev);
+    if (a !== null) setAngle(a);
+  });
+  const stopDrag = () => { S.dragging = false; };
+  el.canvas.addEventListener("pointerup", stopDrag);
+  el.canvas.addEventListener("pointercancel", stopDrag);
+
+  document.addEventListener("keydown", (ev) => {
+    const tag = ev.target && ev.target.tagName;
+    if (tag === "INPUT" || tag === "SELECT" || tag === "TEXTAREA") return;
+    const deg = Math.PI / 180;
+    const d = ev.shiftKey ? 0.05 * deg : ev.ctrlKey || ev.altKey ? 5 * deg : 0.5 * deg;
+    if (ev.key === "ArrowLeft") setAngle(Number(el.angle.value) + d);
+    else if (ev.key === "ArrowRight") setAngle(Number(el.angle.value) - d);
+    else if (ev.key === "ArrowUp") setPower(Number(el.power.value) + 0.02);
+    else if (ev.key === "ArrowDown") setPower(Number(el.power.value) - 0.02);
+    else if (ev.key === " " || ev.key === "Enter") shoot();
+    else if (ev.key === "r" || ev.key === "R") { if (!el.replay.disabled) animate(S.lastShot, true); }
+    else return;
+    ev.preventDefault();
+  });
+
+  el.power.addEventListener("input", () => setPower(Number(el.power.value)));
+  el.angle.addEventListener("input", () => draw());
+  el.shoot.addEventListener("click", shoot);
+  el.replay.addEventListener("click", () => { if (S.lastShot && !S.anim) animate(S.lastShot, true); });
+  el.newGame.addEventListener("click", newGame);
+
+  const savedName = localStorage.getItem("cuelearn.player");
+  if (savedName) el.name.value = savedName;
+  connect();
+  loadOpponents();
+})();
