@@ -18,7 +18,7 @@
     ws: null, hello: null, table: null, bg: null, fps: 60,
     game: null, balls: null, turn: null, over: false, state: null,
     queue: [], anim: null, lastShot: null, pending: false, dropped: new Set(),
-    opponents: null, started: false, dragging: false,
+    opponents: null, started: false, dragging: false, seeded: false,
   };
   // playback statistics (read by tests and bench/bench_play.py): one entry per animation,
   // the requestAnimationFrame timestamps (ms) of the frames drawn
@@ -310,7 +310,11 @@
     S.over = false;
     say("");
     el.last.textContent = "–";
-    const seed = Math.floor(Math.random() * 2 ** 31);
+    // ?seed=N seeds the first game (tests, replays); later games draw one
+    const q = new URLSearchParams(location.search);
+    const given = S.seeded ? null : q.get("seed");
+    S.seeded = true;
+    const seed = given !== null && /^[0-9]{1,15}$/.test(given) ? Number(given) : Math.floor(Math.random() * 2 ** 31);
     send({ type: "new_game", opponent: el.opponent.value, seed, player: name });
     updateControls();
   }
@@ -375,6 +379,11 @@
   el.shoot.addEventListener("click", shoot);
   el.replay.addEventListener("click", () => { if (S.lastShot && !S.anim) animate(S.lastShot, true); });
   el.newGame.addEventListener("click", newGame);
+
+  // for tests: what the aiming line shows now (the first ball the white meets, or null: a cushion)
+  window.cuelearnDebug = {
+    aim: () => (S.balls ? aimTarget(S.balls, Number(el.angle.value)).ball : undefined),
+  };
 
   const savedName = localStorage.getItem("cuelearn.player");
   if (savedName) el.name.value = savedName;

@@ -1,0 +1,477 @@
+"""``cuelearn play``: the message contract, the frame rules through the server, the learner.
+
+Most tests talk to a real ``cuelearn play --no-browser`` subprocess on
+127.0.0.1 over its WebSocket, as the page does; the frames it plays are
+replayed here with the library (``game.frame.Frame`` and the loader's
+players, the same seed) and must agree shot for shot.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fastapi")
+pytest.importorskip("uvicorn")
+pytest.importorskip("websockets")
+
+from play_helpers import Client, PlayServer, expert_shot, run_cli, train_tiny_learner  # noqa: E402
+
+from cuelearn.play.protocol import MAX_MESSAGE_BYTES, ProtocolError, parse  # noqa: E402
+
+SEED = 1234
+
+
+# ---------------------------------------------------------------- fixtures
+
+
+@pytest.fixture(scope="module")
+def learner_run(tmp_path_factory):
+    return train_tiny_learner(tmp_path_factory.mktemp("learner") / "run")
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory, learner_run):
+    srv = PlayServer(tmp_path_factory.mktemp("play") / "data", "--learner", learner_run)
+    yield srv
+    srv.stop()
+
+
+# ---------------------------------------------------------------- the contract, parsed
+
+
+BAD = {
+    "not JSON": "{not json",
+    "not an object": "[1, 2]",
+    "no type": "{}",
+    "unknown type": '{"type": "dance"}',
+    "NaN": '{"type": "shot", "power": NaN, "angle": 1}',
+    "Infinity": '{"type": "shot", "power": 0.5, "angle": Infinity}',
+    "overflow to inf": '{"type": "shot", "power": 1e400, "angle": 1}',
+    "power above 1": '{"type": "shot", "power": 1.5, "angle": 1}',
+    "power below 0": '{"type": "shot", "power": -0.01, "angle": 1}',
+    "angle out of range": '{"type": "shot", "power": 0.5, "angle": 100}',
+    "power as text": '{"type": "shot", "power": "0.5", "angle": 1}',
+    "power as bool": '{"type": "shot", "power": true, "angle": 1}',
+    "missing angle": '{"type": "shot", "power": 0.5}',
+    "unknown field": '{"type": "shot", "power": 0.5, "angle": 1, "spin": 2}',
+    "deep nesting": "[" * 30000 + "]" * 30000,
+    "over 64 KiB": json.dumps({"type": "shot", "power": 0.5, "angle": 1.0, "pad": "x" * MAX_MESSAGE_BYTES}),
+    "empty opponent": '{"type": "new_game", "opponent": ""}',
+    "opponent not text": '{"type": "new_game", "opponent": 7}',
+    "negative seed": '{"type": "new_game", "opponent": "random", "seed": -1}',
+    "fractional seed": '{"type": "new_game", "opponent": "random", "seed": 1.5}',
+    "huge seed": '{"type": "new_game", "opponent": "random", "seed": %d}' % 2 ** 63,
+    "bad player name": '{"type": "new_game", "opponent": "random", "player": "../../etc"}',
+}
+# well-formed, but refused by the server: no such opponent, a bad key or value, a path
+BAD_SPECS = ["nobody", "expert:rank=-1", "expert:speed=3", "/etc/passwd", "random:rank=1", "learner:rank=2"]
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_parse_refuses_malformed_messages_with_one_sentence(name):
+    if name == "deep nesting" and len(BAD[name]) > MAX_MESSAGE_BYTES:
+        pytest.fail("the nesting case must fit the size limit to test the parser")
+    with pytest.raises(ProtocolError) as exc:
+        parse(BAD[name])
+    text = str(exc.value)
+    assert text and "\n" not in text and len(text) < 200, text
+
+
+def test_parse_reads_the_documented_messages():
+    assert parse('{"type": "shot", "power": 1, "angle": -3.5}') == {"type": "shot", "power": 1.0, "angle": -3.5}
+    m = parse('{"type": "new_game", "opponent": " expert:rank=1 ", "seed": 5}')
+    assert m == {"type": "new_game", "opponent": "expert:rank=1", "seed": 5, "player": "guest"}
+    assert parse('{"type": "new_game", "opponent": "random", "player": "Ann B."}')["seed"] is None
+    with pytest.raises(ProtocolError, match="binary"):
+        parse(b'{"type": "shot"}')
+
+
+# ---------------------------------------------------------------- a local replay of a served frame
+
+
+class Replay:
+    """The frame the server says it played, played again here with the library."""
+
+    def __init__(self, opponent: str, seed: int, breaker: int = 0):
+        from cuelearn.agents import load_player
+        from cuelearn.game.frame import Frame
+
+        self.frame = Frame("pool-7ft", breaker=breaker)
+        self.ai = load_player(opponent)
+        self.rng = np.random.default_rng(seed)
+
+    def ai_action(self):
+        from cuelearn.encodings import ObservationEncoding, balls_from_state, decode_actions
+
+        s = self.frame.game.state
+        obs = ObservationEncoding(self.ai.observation, self.frame.game.table).encode_batch(s.pos[None], s.motion[None])
+        balls = [balls_from_state(s, self.frame.game.table)] if self.ai.needs_balls else None
+        p, a = decode_actions(self.ai.act(obs, balls, self.rng, np.array([0])), self.ai.action)
+        return float(p[0]), float(a[0])
+
+    def check_state(self, m: dict) -> None:
+        f, g = self.frame, self.frame.game
+        assert m["type"] == "state"
+        assert m["score"] == {"human": f.points[0], "ai": f.points[1]}
+        assert m["turn"] == ("human", "ai")[f.to_play]
+        assert m["over"] == f.over and m["shots"] == g.shots and m["reds_left"] == g.reds_left
+        assert m["reds_left"] == sum(m["balls"][f"r{i}"] is not None for i in range(1, 16))
+        for k, b in enumerate(g.state.ids):
+            if m["balls"][b] is None:
+                assert g.state.motion[k] == 4  # POCKETED
+            else:
+                assert np.allclose(m["balls"][b], g.state.pos[k], atol=1e-5), b
+        if f.over:
+            h, a = f.points
+            assert m["winner"] == ("human" if h > a else "ai" if a > h else "draw")
+        else:
+            assert "winner" not in m
+
+    def check_shot(self, m: dict, before: dict) -> None:
+        assert m["type"] == "shot"
+        if m["by"] == "ai":
+            assert (m["power"], m["angle"]) == self.ai_action()
+        out = self.frame.play(m["power"], m["angle"]).outcome
+        assert m["reward"] == out.reward
+        assert m["potted"] == [b for b in self.frame.game.state.ids if b in out.potted]
+        frames = m["frames"]
+        ts = [fr["t"] for fr in frames]
+        assert ts[0] == 0.0 and ts[-1] == pytest.approx(m["duration"], abs=1e-4)
+        assert np.allclose(np.diff(ts)[:-1], 1 / 60, atol=2e-4) if len(ts) > 2 else True
+        assert len(ts) == math.ceil(m["duration"] * 60 - 1e-9) + 1 or len(ts) == 1
+        for b, xy in frames[0]["balls"].items():  # the shot starts from the table the state showed
+            assert (xy is None) == (before["balls"][b] is None)
+            if xy is not None:
+                assert np.allclose(xy, before["balls"][b], atol=1e-4)
+
+
+def _play_frame(client: Client, opponent: str, seed: int, max_shots: int = 400):
+    """The human plays the noiseless expert's shot until the frame ends; every
+    message is checked against the replay. Returns (replay, last state, counts)."""
+    replay = Replay(opponent, seed)
+    msgs = client.new_game(opponent, seed=seed)
+    state = msgs[0]
+    assert state["type"] == "state" and state["turn"] == "human" and state["breaker"] == "human"
+    assert state["score"] == {"human": 0.0, "ai": 0.0} and state["reds_left"] == 15 and not state["over"]
+    replay.check_state(state)
+    counts = {"human": 0, "ai": 0}
+    for _ in range(max_shots):
+        if state["over"]:
+            break
+        msgs = client.shot(*expert_shot(state))
+        it = iter(msgs)
+        for m in it:
+            assert m["type"] == "shot", m
+            counts[m["by"]] += 1
+            replay.check_shot(m, state)
+            state = next(it)
+            replay.check_state(state)
+    return replay, state, counts
+
+
+def test_a_whole_frame_against_the_expert_follows_the_frame_rules(server):
+    c = Client(server.ws_url)
+    try:
+        replay, state, counts = _play_frame(c, "expert:rank=1", SEED)
+        assert state["over"] and state["winner"] in ("human", "ai", "draw")
+        assert counts["human"] > 0 and counts["ai"] > 0
+        assert state["reds_left"] == 0 or state["shots"] == 300
+        # a shot after the end is refused; the frame stays over
+        c.send({"type": "shot", "power": 0.5, "angle": 1.0})
+        err = c.recv()
+        assert err["type"] == "error" and "over" in err["error"]
+        # the next frame: the AI breaks (the break alternates with finished frames)
+        msgs = c.new_game("expert:rank=1", seed=SEED + 1)
+        first = msgs[0]
+        assert first["type"] == "state" and first["breaker"] == "ai" and first["turn"] == "ai"
+        assert msgs[1]["type"] == "shot" and msgs[1]["by"] == "ai"
+        r2 = Replay("expert:rank=1", SEED + 1, breaker=1)
+        prev = first
+        for a, b in zip(msgs[1::2], msgs[2::2]):
+            r2.check_shot(a, prev)
+            r2.check_state(b)
+            prev = b
+    finally:
+        c.close()
+    rec = [json.loads(line) for line in (server.data / "frames.jsonl").read_text().splitlines()]
+    assert any(r["points"] == state["score"] and r["winner"] == state["winner"] for r in rec)
+
+
+def test_the_opponents_on_offer_each_play(server):
+    offered = server.get("/api/opponents")
+    specs = [o["spec"] for o in offered["opponents"]]
+    assert {"adaptive", "learner", "random", "expert:rank=1"} <= set(specs)
+    assert offered["default"] in specs
+    c = Client(server.ws_url)
+    try:
+        assert [o["spec"] for o in c.hello["opponents"]] == specs
+        for i, spec in enumerate(specs):
+            msgs = c.new_game(spec, seed=i)
+            assert msgs[-1]["type"] == "state" and msgs[-1]["opponent"] == spec, msgs[-1]
+            msgs = c.shot(0.3, math.pi / 2)  # the break: the white into r1, +0.5; the AI's visit follows
+            assert msgs[0]["type"] == "shot" and msgs[0]["reward"] == 0.5
+            assert any(m["type"] == "shot" and m["by"] == "ai" for m in msgs), spec
+            assert msgs[-1]["type"] == "state" and (msgs[-1]["turn"] == "human" or msgs[-1]["over"])
+    finally:
+        c.close()
+    assert server.get("/api/health") == {"ok": True, "games": 0, "learner": True}
+
+
+def test_malformed_messages_are_answered_and_change_nothing(server):
+    c = Client(server.ws_url)
+    try:
+        c.send({"type": "shot", "power": 0.5, "angle": 1.0})  # no game yet
+        assert "new_game" in c.recv()["error"]
+        state = c.new_game("expert:rank=1", seed=7)[-1]
+        for name, text in sorted(BAD.items()):
+            c.send(text)
+            m = c.recv()
+            assert m["type"] == "error" and m["error"] and "\n" not in m["error"], (name, m)
+        c.send(b"\x00\x01 binary")
+        assert c.recv()["type"] == "error"
+        for spec in BAD_SPECS:
+            c.send({"type": "new_game", "opponent": spec})
+            m = c.recv()
+            assert m["type"] == "error" and m["error"], (spec, m)
+        # the game is the one it was: the same id, the same table, the next shot is shot 1
+        msgs = c.shot(0.0, 1.0)  # a shot that does not move the white: the visit passes to the AI
+        assert msgs[0]["type"] == "shot" and msgs[0]["game"] == state["game"] and msgs[0]["shot"] == 1
+        assert msgs[0]["frames"][0]["balls"] == {b: (None if v is None else pytest.approx(v, abs=1e-4))
+                                                 for b, v in state["balls"].items()}
+        assert msgs[1]["game"] == state["game"] and msgs[1]["shots"] == 1
+        # a shot out of turn (sent while the AI's visit is being played) is refused
+        before = server.get("/api/health")
+        c.send({"type": "shot", "power": 0.0, "angle": 1.0})
+        c.send({"type": "shot", "power": 0.0, "angle": 1.0})
+        seen = []
+        while True:
+            m = c.recv()
+            seen.append(m)
+            if m["type"] == "state" and m["turn"] == "human" and any(x["type"] == "error" for x in seen):
+                break
+        errors = [m for m in seen if m["type"] == "error"]
+        assert len(errors) == 1 and "AI's visit" in errors[0]["error"], seen
+        human = [m for m in seen if m["type"] == "shot" and m["by"] == "human"]
+        assert len(human) == 1  # one of the two was played, the other refused
+        assert server.get("/api/health")["games"] == before["games"]
+    finally:
+        c.close()
+
+
+def test_two_clients_play_independent_games(server):
+    a, b = Client(server.ws_url), Client(server.ws_url)
+    try:
+        sa = a.new_game("expert:rank=1", seed=11)[-1]
+        sb = b.new_game("random", seed=12)[-1]
+        assert sa["game"] != sb["game"]
+        assert server.get("/api/health")["games"] == 2
+        clients = {"a": a, "b": b}
+        replays = {"a": Replay("expert:rank=1", 11), "b": Replay("random", 12)}
+        states = {"a": sa, "b": sb}
+        for _ in range(3):  # interleaved shots, each game checked against its own replay
+            for k in ("a", "b"):
+                state = states[k]
+                if state["over"]:
+                    continue
+                msgs = clients[k].shot(*expert_shot(state))
+                prev = state
+                for shot, m in zip(msgs[0::2], msgs[1::2]):
+                    replays[k].check_shot(shot, prev)
+                    replays[k].check_state(m)
+                    assert shot["game"] == m["game"] == state["game"]
+                    prev = m
+                states[k] = prev
+        sb = states["b"]
+        # a closed tab frees its game; the other goes on
+        a.close()
+        deadline = time.monotonic() + 30
+        while server.get("/api/health")["games"] != 1 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert server.get("/api/health")["games"] == 1
+        msgs = b.shot(*expert_shot(sb))
+        assert msgs[-1]["type"] == "state" and msgs[-1]["game"] == sb["game"]
+    finally:
+        a.close()
+        b.close()
+
+
+def test_the_adaptive_opponent_rates_each_player_name(server):
+    c = Client(server.ws_url)
+    try:
+        first = c.new_game("adaptive", seed=3, player="ann")[-1]
+        assert first["ai"]["playing"] == "expert:rank=300" and first["ai"]["frames"] == 0
+        other = c.new_game("adaptive", seed=3, player="bob")[-1]
+        assert other["player"] == "bob" and other["ai"]["frames"] == 0
+    finally:
+        c.close()
+
+
+def test_page_and_health(server):
+    import urllib.request
+
+    assert server.get("/api/health")["ok"] is True
+    with urllib.request.urlopen(server.url + "/") as r:
+        html = r.read().decode()
+    for el in ('id="table"', 'id="power"', 'id="angle"', 'id="shoot"', 'id="score-human"', 'id="score-ai"',
+               'id="turn"', 'id="opponent"', 'id="new-game"'):
+        assert el in html
+    for name in ("play.js", "play.css"):
+        with urllib.request.urlopen(server.url + "/static/" + name) as r:
+            assert r.status == 200 and len(r.read()) > 500
+
+
+# ---------------------------------------------------------------- the learner, in process
+
+
+def test_the_learner_learns_from_a_human_scoring_shot_only(tmp_path, learner_run):
+    from cuelearn.agents.checkpoint import load_checkpoint, read_safetensors
+    from cuelearn.play.hub import Hub
+
+    hub = Hub(tmp_path / "data", learner_run)
+    try:
+        store = hub.learner
+        weights = store.folder / "model.safetensors"
+        w0 = read_safetensors(weights)[0]
+        conf0 = store.player.exploration.confidence
+        s = hub.new_game("learner", seed=0)
+        # a shot that scores nothing is not learned
+        msgs = s.human_shot(0.0, 1.0)
+        assert msgs[0]["reward"] == 0.0 and store.counts["human"] == 0
+        assert all(np.array_equal(v, read_safetensors(weights)[0][k]) for k, v in w0.items())
+        while s.turn == "ai" and not s.over:
+            s.ai_shot()
+        assert store.counts["ai"] >= 1
+        w1 = read_safetensors(weights)[0]
+        shots1 = store.player.shots
+        conf1 = store.player.exploration.confidence
+        # a scoring shot is learned (positive reinforcement on it), and saved at once
+        state = s.state_message()
+        msgs = s.human_shot(*expert_shot(state))
+        assert msgs[0]["reward"] > 0
+        assert store.counts["human"] == 1 and store.player.shots == shots1 + 1
+        assert store.player.exploration.confidence == conf1  # a person's success is not the learner's
+        w2 = read_safetensors(weights)[0]
+        assert any(not np.array_equal(w1[k], w2[k]) for k in w1)
+        tensors, ck = load_checkpoint(store.folder / "checkpoint.safetensors")
+        assert ck["play"]["human"] == 1 and ck["player"]["shots"] == shots1 + 1
+        rows = (store.folder / "shots.csv").read_text().splitlines()
+        assert rows[0].startswith("shot,") and rows[-1].split(",")[13] == "human"
+        assert conf0 >= 0
+    finally:
+        hub.close()
+    # a new server on the same folder continues the learned weights and counters
+    hub2 = Hub(tmp_path / "data")
+    try:
+        p = hub2.learner.player
+        assert p.shots == shots1 + 1 and hub2.learner.counts["human"] == 1
+        for k, v in p.learner.tensors().items():
+            if k in w2:
+                assert np.array_equal(v.numpy(), w2[k]), k
+    finally:
+        hub2.close()
+
+
+def test_one_server_per_data_folder(tmp_path, learner_run):
+    from cuelearn.play.hub import Hub
+
+    hub = Hub(tmp_path / "data", learner_run)
+    try:
+        with pytest.raises(ValueError, match="in use"):
+            Hub(tmp_path / "data")
+    finally:
+        hub.close()
+
+
+# ---------------------------------------------------------------- kill -9 and restart
+
+
+def test_kill_9_loses_nothing_the_client_saw_and_a_restart_continues(tmp_path):
+    from cuelearn.agents.checkpoint import load_checkpoint, read_safetensors
+    from cuelearn.agents.network_player import NetworkPlayer
+
+    data = tmp_path / "data"
+    srv = PlayServer(data, "--learner-shots", "32")  # first start: trains DATA/learner-base itself
+    try:
+        assert (data / "learner-base" / "model.safetensors").is_file()
+        assert srv.get("/api/learner")["shots"] == 32
+        c = Client(srv.ws_url)
+        state = c.new_game("learner", seed=5)[-1]
+        seen_human = 0
+        for _ in range(12):
+            msgs = c.shot(*expert_shot(state))
+            state = msgs[-1]
+            seen_human += sum(1 for m in msgs if m["type"] == "shot" and m["by"] == "human" and m["reward"] > 0)
+            if state["over"]:
+                state = c.new_game("learner", seed=6)[-1]
+            if seen_human >= 2 and state["ai"]["learned_ai"] >= 2:
+                break
+        assert state["ai"]["learned_human"] == seen_human >= 1 and state["ai"]["learned_ai"] >= 1
+        seen = state["ai"]
+        srv.kill()  # SIGKILL, at the human's turn: nothing is in flight
+        c.close()
+    finally:
+        srv.kill()
+    folder = data / "learner"
+    _, ck = load_checkpoint(folder / "checkpoint.safetensors")
+    assert ck["player"]["shots"] == seen["shots"] and ck["play"]["human"] == seen["learned_human"]
+    assert NetworkPlayer.from_weights(folder).shots == seen["shots"]
+    w_disk = read_safetensors(folder / "model.safetensors")[0]
+
+    srv = PlayServer(data)  # no --learner: continue DATA/learner
+    try:
+        info = srv.get("/api/learner")
+        assert info["shots"] == seen["shots"] and info["learned_human"] == seen["learned_human"]
+        assert info["updates"] == seen["updates"]
+        p = NetworkPlayer.from_weights(folder)
+        for k, v in p.learner.tensors().items():
+            if k in w_disk:
+                assert np.array_equal(v.numpy(), w_disk[k])
+        c = Client(srv.ws_url)
+        state = c.new_game("learner", seed=7)[-1]
+        assert state["ai"]["shots"] == seen["shots"]
+        msgs = c.shot(0.3, math.pi / 2)  # +0.5: learned; then the learner's own visit
+        assert msgs[-1]["ai"]["shots"] > seen["shots"]
+        c.close()
+    finally:
+        srv.stop()
+
+
+# ---------------------------------------------------------------- the command's errors
+
+
+def _one_line_error(res, *words):
+    assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("cuelearn play: error: "), res.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def test_a_port_in_use_is_one_sentence(tmp_path, learner_run):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        port = s.getsockname()[1]
+        _one_line_error(run_cli("--port", port, "--data", tmp_path / "d", "--learner", learner_run, timeout=60),
+                        "in use", str(port))
+
+
+def test_a_bad_host_is_one_sentence(tmp_path, learner_run):
+    # 192.0.2.1 (TEST-NET-1) is no address of this machine: binding fails at once, nothing is sent
+    _one_line_error(run_cli("--host", "192.0.2.1", "--data", tmp_path / "d", "--learner", learner_run, timeout=60),
+                    "192.0.2.1")
+    _one_line_error(run_cli("--port", "70000", "--data", tmp_path / "d", timeout=60), "--port")
+
+
+def test_an_unwritable_data_folder_is_one_sentence(tmp_path, learner_run):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    _one_line_error(run_cli("--data", blocker / "data", "--learner", learner_run, timeout=60), "data folder")
+    _one_line_error(run_cli("--data", blocker, "--learner", learner_run, timeout=60), "not a folder")
+    _one_line_error(run_cli("--data", tmp_path / "d", "--learner", tmp_path / "missing", timeout=60), "--learner")
