@@ -105,6 +105,9 @@
     updateControls();
   }
 
+  // an input's number, NaN when it is empty or not a number (Number("") would be 0)
+  function num(input) { const v = input.value.trim(); return v === "" ? NaN : Number(v); }
+
   function fmt(p) { return String(Math.round(p * 100) / 100); }
 
   function applyState(m) {
@@ -232,7 +235,7 @@
   }
 
   function drawAim(balls) {
-    const angle = Number(el.angle.value);
+    const angle = num(el.angle);
     if (!Number.isFinite(angle)) return;
     const t = S.table, R = t.ball_radius;
     const [wx, wy] = balls.white;
@@ -289,7 +292,7 @@
 
   function shoot() {
     if (!canShoot()) return;
-    const power = Number(el.power.value), angle = Number(el.angle.value);
+    const power = num(el.power), angle = num(el.angle);
     if (!Number.isFinite(angle)) { say("The angle must be a number of radians."); return; }
     if (!(power >= 0 && power <= 1)) { say("The power must lie in [0, 1]."); return; }
     say("");
@@ -364,8 +367,9 @@
     if (tag === "INPUT" || tag === "SELECT" || tag === "TEXTAREA") return;
     const deg = Math.PI / 180;
     const d = ev.shiftKey ? 0.05 * deg : ev.ctrlKey || ev.altKey ? 5 * deg : 0.5 * deg;
-    if (ev.key === "ArrowLeft") setAngle(Number(el.angle.value) + d);
-    else if (ev.key === "ArrowRight") setAngle(Number(el.angle.value) - d);
+    const a = Number.isFinite(num(el.angle)) ? num(el.angle) : 0;
+    if (ev.key === "ArrowLeft") setAngle(a + d);
+    else if (ev.key === "ArrowRight") setAngle(a - d);
     else if (ev.key === "ArrowUp") setPower(Number(el.power.value) + 0.02);
     else if (ev.key === "ArrowDown") setPower(Number(el.power.value) - 0.02);
     else if (ev.key === " " || ev.key === "Enter") shoot();
@@ -382,7 +386,10 @@
 
   // for tests: what the aiming line shows now (the first ball the white meets, or null: a cushion)
   window.cuelearnDebug = {
-    aim: () => (S.balls ? aimTarget(S.balls, Number(el.angle.value)).ball : undefined),
+    aim: () => (S.balls ? aimTarget(S.balls, num(el.angle)).ball : undefined),
+    white: () => (S.balls ? S.balls.white : null),
+    geometry: () => S.table && { image_width: S.table.image_width, image_height: S.table.image_height,
+                                 u0: S.table.u0, v0: S.table.v0, scale: S.table.scale },
   };
 
   const savedName = localStorage.getItem("cuelearn.player");
