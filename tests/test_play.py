@@ -61,7 +61,7 @@ BAD = {
     "missing angle": '{"type": "shot", "power": 0.5}',
     "unknown field": '{"type": "shot", "power": 0.5, "angle": 1, "spin": 2}',
     "deep nesting": "[" * 30000 + "]" * 30000,
-    "over 64 KiB": json.dumps({"type": "shot", "power": 0.5, "angle": 1.0, "pad": "x" * MAX_MESSAGE_BYTES}),
+    "over 64 KiB": '{"type": "shot", "power": 0.5, "angle": 1.0}' + " " * MAX_MESSAGE_BYTES,  # else well-formed
     "empty opponent": '{"type": "new_game", "opponent": ""}',
     "opponent not text": '{"type": "new_game", "opponent": 7}',
     "negative seed": '{"type": "new_game", "opponent": "random", "seed": -1}',
@@ -306,10 +306,51 @@ def test_the_adaptive_opponent_rates_each_player_name(server):
     try:
         first = c.new_game("adaptive", seed=3, player="ann")[-1]
         assert first["ai"]["playing"] == "expert:rank=300" and first["ai"]["frames"] == 0
-        other = c.new_game("adaptive", seed=3, player="bob")[-1]
-        assert other["player"] == "bob" and other["ai"]["frames"] == 0
+        msgs = c.shot(0.3, math.pi / 2)
+        assert any(m["type"] == "shot" and m["by"] == "ai" for m in msgs)
     finally:
         c.close()
+
+
+def _finish(session):
+    """Play a session to its end: the human taps the white (power 0.05 along +y), the AI plays."""
+    while not session.over:
+        if session.turn == "human":
+            session.human_shot(0.05, math.pi / 2)
+        else:
+            session.ai_shot()
+
+
+def test_adaptive_ratings_are_kept_per_player_name_and_survive_a_restart(tmp_path):
+    from cuelearn.play.hub import Hub
+
+    hub = Hub(tmp_path / "data", max_shots=6)  # 6-shot frames: the end comes quickly
+    try:
+        s = hub.new_game("adaptive", seed=1, player="ann")
+        start = s.state_message()["ai"]
+        assert start == {"playing": "expert:rank=300", "estimate": 151.0, "frames": 0, "next": "expert:rank=300"}
+        _finish(s)
+        end = s.state_message()
+        assert end["over"] and end["winner"] == "ai"  # the expert beats a player who only taps the white
+        assert end["ai"]["frames"] == 1 and end["ai"]["estimate"] < 151.0  # ann is rated down
+        saved = json.loads((tmp_path / "data" / "adaptive.json").read_text())
+        assert set(saved) == {"ann"} and saved["ann"]["frames"] == 1
+        b = hub.new_game("adaptive", seed=1, player="bob")  # another name starts from the start rank
+        assert b.state_message()["ai"]["frames"] == 0 and b.state_message()["ai"]["estimate"] == 151.0
+        hub.drop(b)  # an abandoned frame counts for nothing
+        assert json.loads((tmp_path / "data" / "adaptive.json").read_text()).keys() == {"ann"}
+        estimate = end["ai"]["estimate"]
+    finally:
+        hub.close()
+    hub = Hub(tmp_path / "data", max_shots=6)
+    try:
+        s = hub.new_game("adaptive", seed=2, player="ann")
+        assert s.state_message()["ai"]["frames"] == 1 and s.state_message()["ai"]["estimate"] == estimate
+        rec = [json.loads(line) for line in (tmp_path / "data" / "frames.jsonl").read_text().splitlines()]
+        assert len(rec) == 1 and rec[0]["player"] == "ann" and rec[0]["opponent"] == "adaptive"
+        assert rec[0]["ai"]["playing"] == "expert:rank=300" and rec[0]["ended"] == "shot limit"
+    finally:
+        hub.close()
 
 
 def test_page_and_health(server):

@@ -107,6 +107,8 @@ def test_play_a_shot_in_the_browser(server, browser):
         gaps = np.diff(longest["stamps"])
         assert longest["frames"] > 30 and len(longest["stamps"]) >= 0.8 * longest["frames"]
         assert 12.0 < float(np.median(gaps)) < 25.0, np.median(gaps)
+        played = (longest["stamps"][-1] - longest["stamps"][0]) / 1000  # s of playback: the shot's own length
+        assert played == pytest.approx((longest["frames"] - 1) / 60, rel=0.15, abs=0.05)
 
         # replay of the last shot
         n = len(stats["animations"])
