@@ -510,6 +510,10 @@ def test_a_bad_host_is_one_sentence(tmp_path, learner_run):
     _one_line_error(run_cli("--port", "70000", "--data", tmp_path / "d", timeout=60), "--port")
 
 
+def test_a_data_folder_in_use_is_one_sentence(server, learner_run):
+    _one_line_error(run_cli("--data", server.data, "--learner", learner_run, timeout=60), "in use", "--data")
+
+
 def test_an_unwritable_data_folder_is_one_sentence(tmp_path, learner_run):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

@@ -65,6 +65,15 @@ def _bind(host: str, port: int):
     return sock
 
 
+def _loopback(host: str) -> bool:
+    import ipaddress
+
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def _data_folder(path: str):
     import os
     import tempfile
@@ -83,6 +92,22 @@ def _data_folder(path: str):
     except OSError as exc:
         raise UserError(f"cannot write into the data folder {data} ({exc.strerror or exc})") from None
     return data
+
+
+def _lock(data):
+    """Hold DATA/play.lock for the life of the process: one server per data folder."""
+    import fcntl
+
+    from cuelearn.cli.main import UserError
+
+    fh = open(data / "play.lock", "a+")
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise UserError(f"the data folder {data} is in use by another cuelearn play; stop it or give another --data") \
+            from None
+    return fh
 
 
 def _first_learner(data, shots: int):
@@ -125,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
     if args.learner_shots < 16:
         raise UserError(f"--learner-shots must be at least 16, got {args.learner_shots}")
     data = _data_folder(args.data)
+    lock = _lock(data)  # noqa: F841  (held until the process ends)
     sock = _bind(args.host, args.port)
     try:
         from cuelearn.agents import SpecError
@@ -152,6 +178,9 @@ def run(args: argparse.Namespace) -> int:
     from cuelearn.play.server import WS_MAX_BYTES, create_app
 
     host, port = sock.getsockname()[:2]
+    if not _loopback(host):
+        logging.getLogger("cuelearn.play").warning(
+            "cuelearn play: listening on %s: anyone who can reach it can play, and so write into %s", host, data)
     shown = f"[{host}]" if ":" in host else host
     url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '::') else shown}:{port}/"
     config = uvicorn.Config(create_app(hub), log_level=args.log_level, access_log=False, ws_max_size=WS_MAX_BYTES,
