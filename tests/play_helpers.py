@@ -39,8 +39,9 @@ def play_env() -> dict:
 
 
 def run_cli(*args, timeout: float = 120) -> subprocess.CompletedProcess:
-    """``cuelearn play ARGS`` to its end (for the commands that must fail fast)."""
-    return subprocess.run([sys.executable, "-m", "cuelearn", "play", "--no-browser", *map(str, args)],
+    """``cuelearn play ARGS`` to its end (for the commands that must fail fast); on any free port
+    unless ARGS give ``--port`` (the last one counts)."""
+    return subprocess.run([sys.executable, "-m", "cuelearn", "play", "--no-browser", "--port", "0", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout, env=play_env(), stdin=subprocess.DEVNULL)
 
 
