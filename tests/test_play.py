@@ -444,10 +444,14 @@ def test_kill_9_loses_nothing_the_client_saw_and_a_restart_continues(tmp_path):
         c = Client(srv.ws_url)
         state = c.new_game("learner", seed=5)[-1]
         seen_human = 0
+        folder = data / "learner"
         for _ in range(12):
             msgs = c.shot(*expert_shot(state))
             state = msgs[-1]
             seen_human += sum(1 for m in msgs if m["type"] == "shot" and m["by"] == "human" and m["reward"] > 0)
+            # what the client was shown is on disk already (written before the messages were sent)
+            _, ck = load_checkpoint(folder / "checkpoint.safetensors")
+            assert ck["player"]["shots"] == state["ai"]["shots"] and ck["play"]["human"] == seen_human
             if state["over"]:
                 state = c.new_game("learner", seed=6)[-1]
             if seen_human >= 2 and state["ai"]["learned_ai"] >= 2:
@@ -458,7 +462,6 @@ def test_kill_9_loses_nothing_the_client_saw_and_a_restart_continues(tmp_path):
         c.close()
     finally:
         srv.kill()
-    folder = data / "learner"
     _, ck = load_checkpoint(folder / "checkpoint.safetensors")
     assert ck["player"]["shots"] == seen["shots"] and ck["play"]["human"] == seen["learned_human"]
     assert NetworkPlayer.from_weights(folder).shots == seen["shots"]

@@ -99,13 +99,16 @@ class Connection:
     async def _new_game(self, msg: dict) -> None:
         breaker = HUMAN if self.frames_done % 2 == 0 else AI
         # built first: a bad spec raises here and the game in progress stays as it was
-        session = await self._on_game_thread(
-            lambda: self.hub.new_game(msg["opponent"], seed=msg["seed"], player=msg["player"], breaker=breaker))
+        def start():
+            s = self.hub.new_game(msg["opponent"], seed=msg["seed"], player=msg["player"], breaker=breaker)
+            return s, s.state_message()
+
+        session, state = await self._on_game_thread(start)
         old, self.session = self.session, session
         await self._stop_ai(old)
         if old is not None:
             await self._on_game_thread(self.hub.drop, old)
-        self.send(session.state_message())
+        self.send(state)
         self._ai_if_due()
 
     async def _shot(self, msg: dict) -> None:
