@@ -25,7 +25,7 @@ from ..encodings import ACTIONS, OBSERVATIONS
 from ..game import DEFAULT_MAX_SPEED
 from ..physics import TABLE_NAMES
 
-__all__ = ["METHODS", "REPLAY_TARGETS", "ACTIVATIONS", "INITS", "EXPERT_CHOICES", "PAPER_HIDDEN",
+__all__ = ["METHODS", "REPLAY_TARGETS", "ACTIVATIONS", "INITS", "EXPERT_CHOICES", "EXPERTS", "PAPER_HIDDEN",
            "NetworkSection", "ExplorationSection", "ReinforcementSection", "ExpertSection", "NetworkPlayerConfig",
            "NetworkConfig"]
 
@@ -37,6 +37,7 @@ REPLAY_TARGETS: tuple[str, ...] = ("positive", "all", "expert")  # which targets
 ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh")
 INITS: tuple[str, ...] = ("glorot", "torch")
 EXPERT_CHOICES: tuple[str, ...] = ("first", "nearest")
+EXPERTS: tuple[str, ...] = ("paper", "planner")  # who gives negative reinforcement's targets
 PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
 MAX_LAYER = 4096  # units per hidden layer, at most: larger networks do not fit this project's machines
 
@@ -91,8 +92,11 @@ class ReinforcementSection:
 
 @dataclass
 class ExpertSection:
-    """The paper's expert, asked for a target by negative reinforcement (``expert.Expert``)."""
+    """The expert negative reinforcement asks for a target: the paper's
+    (``expert.Expert``) or the shot planner in teacher mode (``planner``)."""
 
+    kind: str = option("paper", "the expert of negative reinforcement: the paper's (a shot at a red) or the shot "
+                                "planner in teacher mode (a pot)", choices=EXPERTS, key="expert")
     choice: str = option("first", "the order the expert tries reds in: by number, or nearest first",
                          choices=EXPERT_CHOICES, key="expert_choice")
     any_red: bool = option(False, "the expert aims at its first red even when another ball is in the way",

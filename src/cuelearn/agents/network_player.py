@@ -139,9 +139,11 @@ class NetworkPlayer(Player):
         rewards = np.asarray(t.rewards, dtype=np.float64)
         if self.learning:
             out = []
+            asked = self.reinforcement.expert_targets(rewards, t.balls)  # one batch for the expert
             for i in range(rewards.shape[0]):
                 r = float(rewards[i])
-                upd = self.reinforcement.learn(t.obs[i], t.actions[i], r, None if t.balls is None else t.balls[i])
+                upd = self.reinforcement.learn(t.obs[i], t.actions[i], r, None if t.balls is None else t.balls[i],
+                                               asked.get(i))
                 upd.confidence = self.exploration.update(r > 0)
                 out.append(upd)
             self.shots += rewards.shape[0]

@@ -50,7 +50,7 @@ import numpy as np
 
 from ..encodings import Balls, with_mirrors
 from .config import METHODS, REPLAY_TARGETS, NetworkPlayerConfig
-from .expert import Expert
+from .expert import Expert, make_expert
 
 __all__ = ["METHODS", "REPLAY_TARGETS", "target_source", "Update", "Reinforcement"]
 
@@ -121,23 +121,41 @@ class Reinforcement:
                     ) -> "Reinforcement":
         """The scheme, replay and expert a network player's configuration names."""
         r = config.reinforcement
-        return cls(learner, r.method, expert=Expert.from_config(config.expert, config.max_speed),
+        return cls(learner, r.method, expert=make_expert(config.expert, config.max_speed, config.table),
                    action_encoding=config.action, replay_size=r.replay_size, replay_steps=r.replay_steps,
                    replay_targets=r.replay_targets, replay_batch=r.replay_batch, symmetry=r.symmetry,
                    observation_encoding=config.observation, rng=rng)
 
-    def learn(self, obs: np.ndarray, played: np.ndarray, reward: float, balls: Balls | None) -> Update:
+    def expert_targets(self, rewards, balls) -> dict[int, np.ndarray]:
+        """The expert's targets of the shots among ``rewards`` that the scheme
+        sends to it, asked in one batch: {row: target}. (A planner teacher
+        decides many tables at once far faster than one by one.)"""
+        rows = [i for i, r in enumerate(np.asarray(rewards, dtype=np.float64).tolist())
+                if target_source(self.method, r) == "expert"]
+        if not rows:
+            return {}
+        if balls is None:
+            raise ValueError("negative reinforcement needs the ball positions of the state the shot was played in")
+        targets = self.expert.actions([balls[i] for i in rows], self.action_encoding)
+        return dict(zip(rows, targets))
+
+    def learn(self, obs: np.ndarray, played: np.ndarray, reward: float, balls: Balls | None,
+              expert_target: np.ndarray | None = None) -> Update:
         """One shot: obs (the state it was played in), played (its action in the
         env's encoding), reward (turn score), balls (positions in that state; only
-        read when the expert is asked)."""
+        read when the expert is asked), expert_target (the expert's target for it,
+        asked already through ``expert_targets``)."""
         source = target_source(self.method, float(reward))
         if source is None:
             return Update(None, float("nan"))
         if source == "expert":
-            if balls is None:
-                raise ValueError("negative reinforcement needs the ball positions of the state the shot was played in")
             self.expert_calls += 1
-            target = self.expert.action(balls, self.action_encoding)
+            if expert_target is not None:
+                target = np.asarray(expert_target, dtype=np.float64)
+            elif balls is None:
+                raise ValueError("negative reinforcement needs the ball positions of the state the shot was played in")
+            else:
+                target = self.expert.action(balls, self.action_encoding)
         else:
             target = np.asarray(played, dtype=np.float64)
         if self.symmetry:

@@ -10,7 +10,7 @@
 """
 
 from .config import PlannerConfig
-from .player import PlannerPlayer, Shots
+from .player import PlannerPlayer, PlannerTeacher, Shots
 from .search import KIND_NAMES, Plan, Planner
 
-__all__ = ["PlannerConfig", "PlannerPlayer", "Planner", "Plan", "Shots", "KIND_NAMES"]
+__all__ = ["PlannerConfig", "PlannerPlayer", "PlannerTeacher", "Planner", "Plan", "Shots", "KIND_NAMES"]

@@ -15,7 +15,7 @@ from ..rng import RngLike, check_rng
 from .config import PlannerConfig
 from .search import Plan, Planner
 
-__all__ = ["PlannerPlayer", "Shots"]
+__all__ = ["PlannerPlayer", "PlannerTeacher", "Shots"]
 
 
 @dataclass
@@ -101,16 +101,36 @@ class PlannerPlayer(Player):
 
     def teach(self, balls_list: Sequence[Balls]) -> np.ndarray:
         """Teacher mode: the env's actions (no noise) from geometry and one
-        refinement pass; the same whatever this player's ``teacher`` setting."""
+        refinement pass; the same whatever this player's ``teacher`` setting
+        (``PlannerTeacher`` with this player's settings)."""
         if self._teacher is None:
-            cfg = PlannerConfig.from_mapping({**self.config.to_dict(), "teacher": True})
-            self._teacher = Planner(cfg)
-        p = self._teacher.plan(list(balls_list), np.random.default_rng(0))
-        self.last_teach_plan = p
-        return encode_shots(p.power, p.angle, self.action)
+            self._teacher = PlannerTeacher(config=self.config)
+        actions = self._teacher.actions(balls_list, self.action)
+        self.last_teach_plan = self._teacher.last_plan
+        return actions
 
 
 def _name(cfg: PlannerConfig) -> str:
     extra = ",teacher" if cfg.teacher else ""
     extra += ",spin" if cfg.spin else ""
     return f"planner:rank={cfg.rank:g}{extra}"
+
+
+class PlannerTeacher:
+    """The planner in teacher mode as the expert of negative reinforcement
+    (``agents.expert.make_expert``): the shot it would play, no noise, for
+    each table; geometry and one refinement pass (``PlannerConfig.teacher``)."""
+
+    def __init__(self, max_speed: float = 6.0, table: str = "pool-7ft", config: PlannerConfig | None = None):
+        base = config if config is not None else PlannerConfig(max_speed=float(max_speed), table=table)
+        self.config = PlannerConfig.from_mapping({**base.to_dict(), "teacher": True})
+        self.planner = Planner(self.config)
+        self.last_plan: Plan | None = None
+
+    def actions(self, balls_list: Sequence[Balls], encoding: str = "vector") -> np.ndarray:
+        # teacher mode draws no random numbers; the planner's API takes a generator all the same
+        self.last_plan = p = self.planner.plan(list(balls_list), np.random.default_rng(0))
+        return encode_shots(p.power, p.angle, encoding)
+
+    def action(self, balls: Balls, encoding: str = "vector") -> np.ndarray:
+        return self.actions([balls], encoding)[0]
