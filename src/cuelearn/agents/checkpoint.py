@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["WEIGHTS_FORMAT", "CHECKPOINT_FORMAT", "atomic_write_bytes", "atomic_write_text", "atomic_write_json",
-           "save_weights", "load_weights", "save_checkpoint", "load_checkpoint", "read_safetensors",
+           "save_weights", "read_weights", "load_weights", "save_checkpoint", "load_checkpoint", "read_safetensors",
            "weights_path"]
 
 WEIGHTS_FORMAT = "cuelearn-weights"
@@ -151,13 +151,19 @@ def save_weights(path: str | os.PathLike, learner, info: dict | None = None) -> 
     atomic_write_bytes(path, _serialise(tensors, meta))
 
 
+def read_weights(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
+    """(tensors, config) of a weights file or a run folder; ValueError if it is not one."""
+    p = weights_path(path)
+    arrays, meta = read_safetensors(p, what="weights file")
+    return arrays, _parse_config(meta, WEIGHTS_FORMAT, p, "weights file", "config")
+
+
 def load_weights(path: str | os.PathLike):
-    """(Learner, config) from a weights file or a run folder; ValueError if it is not one."""
+    """(Learner, config) of the paper's network from a weights file or a run folder; ValueError if it is not one."""
     from .network import Learner, NetworkConfig
 
     p = weights_path(path)
-    arrays, meta = read_safetensors(p, what="weights file")
-    cfg = _parse_config(meta, WEIGHTS_FORMAT, p, "weights file", "config")
+    arrays, cfg = read_weights(p)
     try:
         net_cfg = NetworkConfig.from_dict(cfg["network"])
     except (KeyError, TypeError, ValueError) as exc:

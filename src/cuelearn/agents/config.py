@@ -25,7 +25,7 @@ from ..encodings import ACTIONS, OBSERVATIONS
 from ..game import DEFAULT_MAX_SPEED
 from ..physics import TABLE_NAMES
 
-__all__ = ["METHODS", "REPLAY_TARGETS", "ACTIVATIONS", "INITS", "EXPERT_CHOICES", "EXPERTS", "PAPER_HIDDEN",
+__all__ = ["METHODS", "REPLAY_TARGETS", "ACTIVATIONS", "INITS", "EXPERT_CHOICES", "EXPERTS", "NETWORKS", "PAPER_HIDDEN",
            "NetworkSection", "ExplorationSection", "ReinforcementSection", "ExpertSection", "NetworkPlayerConfig",
            "NetworkConfig"]
 
@@ -38,14 +38,19 @@ ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh")
 INITS: tuple[str, ...] = ("glorot", "torch")
 EXPERT_CHOICES: tuple[str, ...] = ("first", "nearest")
 EXPERTS: tuple[str, ...] = ("paper", "planner")  # who gives negative reinforcement's targets
+NETWORKS: tuple[str, ...] = ("mlp", "candidates")
 PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
 MAX_LAYER = 4096  # units per hidden layer, at most: larger networks do not fit this project's machines
 
 
 @dataclass
 class NetworkSection:
-    """The network a player learns with (``network.MLP``)."""
+    """The network a player learns with: the paper's MLP (``network``) or the
+    candidate scorer of the taught player (``taught``)."""
 
+    kind: str = option("mlp", "the network: the paper's MLP on the observation, or a scorer of candidate pots "
+                              "that names the red and pocket it plays and adjusts the shot", choices=NETWORKS,
+                       key="network")
     hidden: tuple[int, ...] = option(PAPER_HIDDEN, "hidden layer sizes, comma-separated", lo=1, hi=MAX_LAYER,
                                      max_items=8)
     learning_rate: float = option(0.2, "eta, the step size of back-propagation (paper: 0.2-0.8)", lo=0.0,

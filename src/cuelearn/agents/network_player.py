@@ -45,11 +45,7 @@ class NetworkPlayer(Player):
     def __init__(self, config: NetworkPlayerConfig, learner, *, learning: bool = False, confidence: float = 0.0,
                  rank: float | None = None, greedy: bool = False, seed: int | None = None,
                  name: str = "network", shots: int = 0):
-        n_in = observation_size(config.observation, config.table)
-        if learner.config.input_size != n_in or learner.config.output_size != action_size(config.action):
-            raise ValueError(f"the network has {learner.config.input_size} inputs and {learner.config.output_size} "
-                             f"outputs, but the {config.observation!r} observation has {n_in} values and the "
-                             f"{config.action!r} action {action_size(config.action)}")
+        self._check(config, learner)
         if not 0.0 <= float(confidence) <= 1.0:
             raise ValueError(f"confidence must lie in [0, 1], got {confidence!r}")
         self.config = config
@@ -65,31 +61,68 @@ class NetworkPlayer(Player):
                                        step=e.confidence_step, target_success=e.target_success,
                                        max_speed=config.max_speed)
         self.reinforcement = None
+        self._build_learning(config, learner, seed)
+        self.shots = int(shots)  # shots learned from, over the player's whole life
+        self._start_confidence = float(confidence)
+        self._table_confidence = np.zeros(0)
+
+    # ------------------------------------------------------------ what a kind of network supplies
+    def _check(self, config: NetworkPlayerConfig, learner) -> None:
+        n_in = observation_size(config.observation, config.table)
+        if learner.config.input_size != n_in or learner.config.output_size != action_size(config.action):
+            raise ValueError(f"the network has {learner.config.input_size} inputs and {learner.config.output_size} "
+                             f"outputs, but the {config.observation!r} observation has {n_in} values and the "
+                             f"{config.action!r} action {action_size(config.action)}")
+
+    def _build_learning(self, config: NetworkPlayerConfig, learner, seed: int | None) -> None:
         if self.learning:
             replay_rng = np.random.default_rng(None if seed is None else [int(seed), 0xEE])
             self.reinforcement = Reinforcement.from_config(learner, config, rng=replay_rng)
         self.needs_balls = self.learning and config.reinforcement.method != "positive"
 
-        self.shots = int(shots)  # shots learned from, over the player's whole life
-        self._start_confidence = float(confidence)
-        self._table_confidence = np.zeros(0)
+    @classmethod
+    def new_learner(cls, config: NetworkPlayerConfig, seed: int):
+        """A new network for ``config`` (weights drawn from ``seed``)."""
+        from .network import Learner
+
+        return Learner(NetworkConfig.build(config.network, observation_size(config.observation, config.table),
+                                           action_size(config.action), seed))
+
+    @classmethod
+    def learner_from_weights(cls, arrays: dict, info: dict, where: str):
+        from .network import Learner
+
+        try:
+            net_cfg = NetworkConfig.from_dict(info["network"], where=where)
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"{where} has an invalid network config ({exc})") from None
+        learner = Learner(net_cfg)
+        learner.load_tensors(arrays, source=where)
+        return learner
+
+    def mean_shots(self, obs, balls) -> tuple[np.ndarray, np.ndarray]:
+        """The network's own shots (power, angle in rad) for the batch, before exploration."""
+        return decode_actions(self.learner.predict(obs), self.action)
+
+    def learn_rows(self, t: Transition) -> list[Update]:
+        """Learn the rows one at a time, in table order (the expert asked once for all of them)."""
+        asked = self.reinforcement.expert_targets(t.rewards, t.balls)
+        return [self.reinforcement.learn(t.obs[i], t.actions[i], float(r), None if t.balls is None else t.balls[i],
+                                         asked.get(i)) for i, r in enumerate(np.asarray(t.rewards).tolist())]
 
     # ------------------------------------------------------------ building
     @classmethod
     def create(cls, config: NetworkPlayerConfig, seed: int, **kwargs) -> "NetworkPlayer":
-        """A new network (weights drawn from ``seed``) that learns."""
-        from .network import Learner
-
-        net = NetworkConfig.build(config.network, observation_size(config.observation, config.table),
-                                  action_size(config.action), seed)
-        return cls(config, Learner(net), learning=True, seed=seed, **kwargs)
+        """A new network (weights drawn from ``seed``) that learns, of the kind ``config`` names."""
+        kind = player_class(config)
+        return kind(config, kind.new_learner(config, seed), learning=True, seed=seed, **kwargs)
 
     @classmethod
     def from_weights(cls, path, **kwargs) -> "NetworkPlayer":
         """The player a weights file (or run folder) holds; ValueError (one sentence) if it is not one."""
-        from .checkpoint import load_weights, weights_path
+        from .checkpoint import read_weights, weights_path
 
-        learner, info = load_weights(path)
+        arrays, info = read_weights(path)
         where = f"weights file {weights_path(path)}"
         if "player" not in info:
             raise ValueError(f"{where} carries no player config (written by an older cuelearn); train it again")
@@ -100,8 +133,10 @@ class NetworkPlayer(Player):
         shots = info.get("shots", 0)
         if isinstance(shots, bool) or not isinstance(shots, int) or shots < 0:
             raise ValueError(f"{where}: shots must be an integer >= 0, got {shots!r}")
+        kind = player_class(config)
+        learner = kind.learner_from_weights(arrays, info, where)
         try:
-            return cls(config, learner, confidence=float(conf), shots=shots, **kwargs)
+            return kind(config, learner, confidence=float(conf), shots=shots, **kwargs)
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
 
@@ -125,8 +160,7 @@ class NetworkPlayer(Player):
         return t
 
     def act(self, obs, balls, rng, tables=None):
-        means = self.learner.predict(obs)
-        mp, ma = decode_actions(means, self.action)
+        mp, ma = self.mean_shots(obs, balls)
         confidence = None  # the player's one confidence (learning; greedy play ignores it)
         if not self.learning and not self.greedy:
             rows = self._table_rows(tables, mp.shape[0])
@@ -138,14 +172,9 @@ class NetworkPlayer(Player):
     def observe(self, t: Transition) -> list[Update] | None:
         rewards = np.asarray(t.rewards, dtype=np.float64)
         if self.learning:
-            out = []
-            asked = self.reinforcement.expert_targets(rewards, t.balls)  # one batch for the expert
-            for i in range(rewards.shape[0]):
-                r = float(rewards[i])
-                upd = self.reinforcement.learn(t.obs[i], t.actions[i], r, None if t.balls is None else t.balls[i],
-                                               asked.get(i))
+            out = self.learn_rows(t)
+            for upd, r in zip(out, rewards.tolist()):
                 upd.confidence = self.exploration.update(r > 0)
-                out.append(upd)
             self.shots += rewards.shape[0]
             return out
         if not self.greedy:
@@ -190,3 +219,12 @@ class NetworkPlayer(Player):
         d.update(confidence=round(self.exploration.confidence, 4), greedy=self.greedy,
                  method=self.config.reinforcement.method, shots=self.shots)
         return d
+
+
+def player_class(config: NetworkPlayerConfig) -> type:
+    """The player class of a config's network kind."""
+    if config.network.kind == "candidates":
+        from .taught import TaughtPlayer
+
+        return TaughtPlayer
+    return NetworkPlayer

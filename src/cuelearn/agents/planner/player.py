@@ -127,9 +127,14 @@ class PlannerTeacher:
         self.planner = Planner(self.config)
         self.last_plan: Plan | None = None
 
-    def actions(self, balls_list: Sequence[Balls], encoding: str = "vector") -> np.ndarray:
+    def plans(self, balls_list: Sequence[Balls]) -> Plan:
+        """The teacher's plans (which red and pocket, its power and angle, the kind of shot)."""
         # teacher mode draws no random numbers; the planner's API takes a generator all the same
-        self.last_plan = p = self.planner.plan(list(balls_list), np.random.default_rng(0))
+        self.last_plan = self.planner.plan(list(balls_list), np.random.default_rng(0))
+        return self.last_plan
+
+    def actions(self, balls_list: Sequence[Balls], encoding: str = "vector") -> np.ndarray:
+        p = self.plans(balls_list)
         return encode_shots(p.power, p.angle, encoding)
 
     def action(self, balls: Balls, encoding: str = "vector") -> np.ndarray:
