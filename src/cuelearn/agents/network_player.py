@@ -203,8 +203,7 @@ class NetworkPlayer(Player):
         return tensors, state
 
     def load_state_dict(self, tensors: dict[str, np.ndarray], state: dict, *, source: str = "checkpoint") -> None:
-        self.learner.load_tensors({k: v for k, v in tensors.items() if k.startswith(("model.", "momentum."))},
-                                  source=source)
+        self.learner.load_tensors(tensors, source=source)  # (it takes its own names: model.*, and its optimiser's)
         self.learner.updates = int(state["updates"])
         self.exploration.confidence = float(state["confidence"])
         self.shots = int(state["shots"])

@@ -1,0 +1,104 @@
+"""The taught player (the planner's pupil) by behaviour, and its run's exactness."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from cuelearn.agents import load_player
+from cuelearn.agents.checkpoint import read_weights
+from cuelearn.experiments.evaluate import evaluate_player
+from cuelearn.experiments.report import read_csv
+from cuelearn.experiments.train import TrainConfig, Trainer
+
+# A CI-sized run: 4,000 shots of the taught preset on 16 tables (about 12 s
+# here). Measured (the fixture below, evaluation seed 0,
+# 16 held-out games, rank 1): a red potted on 59% of its shots, white potted
+# 8%, a table cleared in 25 shots; the paper's expert at rank 1 pots 14%
+# [13, 15] (docs/players.md). Per-shot rates are ratios over whole games, and
+# a game of the taught player has ~25 shots, so 16 games hold ~400 shots: the
+# standard error of its pot rate is about sqrt(0.6 * 0.4 / 400) = 2.5 points
+# (the game bootstrap widens it a little). The margin, 25 points above the
+# expert, is 20 points below the measured difference (45 points), 8 standard
+# errors; a player that never strikes pots nothing and one that plays at
+# random pots ~11%, far under either bound.
+CI_SHOTS = 4000
+GAMES = 16
+POT_MARGIN = 0.25
+
+
+@pytest.fixture(scope="module")
+def taught_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "taught"
+    meta = Trainer(TrainConfig.preset("taught", shots=CI_SHOTS, seed=0), out).run(progress=False)
+    taught = evaluate_player(load_player(f"{out}:rank=1"), games=GAMES, seed=0)
+    expert = evaluate_player(load_player("expert:rank=1"), games=GAMES, seed=0)
+    return out, meta, taught, expert
+
+
+def test_a_short_taught_run_pots_far_more_than_the_papers_expert(taught_run):
+    _, meta, taught, expert = taught_run
+    t, e = taught.metrics["pot_rate"], expert.metrics["pot_rate"]
+    assert t["mean"] >= e["mean"] + POT_MARGIN, (t, e)
+    assert t["ci95"][0] > e["ci95"][1], (t, e)
+    assert taught.metrics["mean_reward"]["ci95"][0] > expert.metrics["mean_reward"]["ci95"][1]
+    assert meta["shots"] >= CI_SHOTS and meta["expert_calls"] > 0  # the planner was asked
+
+
+def test_the_taught_player_loads_plays_the_same_in_any_batch_and_keeps_its_kind(taught_run):
+    out = taught_run[0]
+    arrays, info = read_weights(out)
+    assert info["player"]["network"]["kind"] == "candidates" and info["network"]["kind"] == "candidates"
+    assert info["player"]["expert"]["kind"] == "planner"
+    per = [evaluate_player(load_player(f"{out}:rank=1"), games=3, seed=4, max_shots=20, num_envs=n).games
+           for n in (3, 1)]
+    for key in per[0]:
+        np.testing.assert_array_equal(per[0][key], per[1][key], err_msg=key)
+
+
+def _weights_equal(a, b) -> bool:
+    ta, tb = read_weights(a)[0], read_weights(b)[0]
+    return ta.keys() == tb.keys() and all(np.array_equal(ta[k], tb[k]) for k in ta)
+
+
+def _cmd(out, *extra):
+    return [sys.executable, "-m", "cuelearn.cli.main", "train", "--preset", "taught", "--shots", "1600",
+            "--num-envs", "8", "--checkpoint-every", "160", "--seed", "2", "--replay-size", "500", "--no-progress",
+            "--out", str(out), *extra]
+
+
+def test_resume_after_a_kill_restores_a_taught_run_exactly(tmp_path):
+    """SIGKILL mid-run, then --resume: the same weights, Adam state, replay and
+    logs as a run never stopped (the teacher is deterministic and asked again)."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    ref = subprocess.Popen(_cmd(tmp_path / "ref"), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    victim = subprocess.Popen(_cmd(tmp_path / "run"), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    meta_path = tmp_path / "run" / "metadata.json"
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and victim.poll() is None:
+        try:
+            if json.loads(meta_path.read_text())["shots"] >= 480:
+                victim.send_signal(signal.SIGKILL)
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.01)
+    victim.wait(timeout=60)
+    assert victim.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    done = subprocess.run(_cmd(tmp_path / "run", "--resume"), env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert ref.wait(timeout=300) == 0, ref.stderr.read()
+    assert json.loads(meta_path.read_text())["resumed"] == 1
+    assert _weights_equal(tmp_path / "ref", tmp_path / "run")
+    for name in ("shots.csv", "games.csv"):
+        assert filecmp.cmp(tmp_path / "ref" / name, tmp_path / "run" / name, shallow=False), name
+    shots = read_csv(tmp_path / "run" / "shots.csv")
+    assert any(s["target"] == "expert" for s in shots) and any(s["target"] == "played" for s in shots)
