@@ -9,6 +9,14 @@ scenarios of the differential test. Same models on both sides
 the small ones). If the pooltool interpreter is missing, pooltool's figures
 are read from the committed reference run (``bench/data/racked_200_pooltool.jsonl``)
 and the table says so. Prints a Markdown report.
+
+Before/after a change of the physics, in one run on one machine:
+
+    .venv/bin/python bench/bench_physics.py --compare-src /path/to/old/src --rounds 5
+
+times this tree's ``src`` and each ``--compare-src`` in turn, each in its own
+process, for ``--rounds`` interleaved rounds, and prints the median of the
+rounds for each (nothing else is measured then).
 """
 
 from __future__ import annotations
@@ -127,11 +135,56 @@ def _row(name: str, ms: np.ndarray, events: np.ndarray) -> str:
             f"{events.sum() / (ms.sum() / 1e3):,.0f} |")
 
 
+def _worker(batch_repeat: int) -> None:
+    """One round of cuelearn timings with the cuelearn on sys.path, as JSON."""
+    rack, small = _load(RACK), _load(SMALL)
+    r, s = time_cuelearn(rack), time_cuelearn(small)
+    b = batch_throughput(rack, batch_repeat)
+    print(json.dumps({"rack_mean_ms": float(r["ms"].mean()), "rack_median_ms": float(np.median(r["ms"])),
+                      "rack_events": int(r["events"].sum()), "small_mean_ms": float(s["ms"].mean()),
+                      "small_median_ms": float(np.median(s["ms"])), "small_events": int(s["events"].sum()),
+                      "batch_shots_per_s": b["shots_per_s"], "threads": b["threads"]}))
+
+
+def compare(sources: list[str], rounds: int, batch_repeat: int) -> int:
+    trees = [str(ROOT / "src")] + [str(Path(p).resolve()) for p in sources]
+    runs: dict[str, list[dict]] = {t: [] for t in trees}
+    for t in trees:  # compile (or load the cache of) each tree first, untimed
+        subprocess.run([sys.executable, __file__, "--worker", "--batch-repeat", "1"], check=True,
+                       env={**os.environ, "PYTHONPATH": t}, capture_output=True)
+    for _ in range(rounds):
+        for t in trees:
+            out = subprocess.run([sys.executable, __file__, "--worker", "--batch-repeat", str(batch_repeat)],
+                                 check=True, env={**os.environ, "PYTHONPATH": t}, capture_output=True, text=True)
+            runs[t].append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print(f"Median of {rounds} interleaved rounds (each tree in its own process; load average at the end "
+          f"{os.getloadavg()[0]:.1f}):\n")
+    print("| source tree | racked mean ms | racked median ms | 2-4 balls mean ms | 2-4 balls median ms | "
+          "batch shots/s | events (racked, small) |")
+    print("|---|---|---|---|---|---|---|")
+    for t in trees:
+        rs = runs[t]
+        med = {k: float(np.median([r[k] for r in rs])) for k in rs[0]}
+        print(f"| {t} | {med['rack_mean_ms']:.3f} | {med['rack_median_ms']:.3f} | {med['small_mean_ms']:.3f} | "
+              f"{med['small_median_ms']:.3f} | {med['batch_shots_per_s']:,.0f} | "
+              f"{rs[0]['rack_events']}, {rs[0]['small_events']} |")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pooltool-python", default="/work/.venv-pooltool/bin/python")
     ap.add_argument("--batch-repeat", type=int, default=10, help="racked shots x this many tables in the batch run")
+    ap.add_argument("--compare-src", action="append", default=[], metavar="SRC",
+                    help="also time the cuelearn under this src folder, interleaved with this tree's (repeatable)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds with --compare-src (default 5)")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.worker:
+        _worker(args.batch_repeat)
+        return 0
+    if args.compare_src:
+        return compare(args.compare_src, args.rounds, args.batch_repeat)
 
     import numba
     import platform

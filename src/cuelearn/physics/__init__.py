@@ -16,7 +16,7 @@ from .engine import (BatchResult, Models, ShotResult, Strike, simulate, simulate
                      DEFAULT_MAX_EVENTS, DEFAULT_T_MAX)
 from .events import EventLog
 from .params import BallParams, CueParams
-from .resolve import BALL_BALL_MODELS, CUSHION_MODELS
+from .resolve import BALL_BALL_MODELS, CUSHION_MODELS, REGISTRIES
 from .state import MOTION_NAMES, POCKETED, ROLLING, SLIDING, SPINNING, STATIONARY, BallState
 from .table import DEFAULT_TABLE, TABLE_NAMES, Table, get_table
 
@@ -24,5 +24,5 @@ __all__ = [
     "BallParams", "BallState", "BatchResult", "CueParams", "EventLog", "Models", "ShotResult", "Strike",
     "Table", "simulate", "simulate_batch", "validate_state", "get_table", "TABLE_NAMES", "DEFAULT_TABLE",
     "BALL_BALL_MODELS", "CUSHION_MODELS", "MOTION_NAMES", "STATIONARY", "SPINNING", "SLIDING", "ROLLING",
-    "POCKETED", "DEFAULT_MAX_EVENTS", "DEFAULT_T_MAX",
+    "POCKETED", "DEFAULT_MAX_EVENTS", "DEFAULT_T_MAX", "REGISTRIES",
 ]

@@ -32,6 +32,12 @@ SPIN_EPS = np.finfo(np.float64).eps * 100
 
 
 @njit(cache=True, inline="always")
+def translating(m: int) -> bool:
+    """True for the motion states in which a ball's centre moves."""
+    return m == SLIDING or m == ROLLING
+
+
+@njit(cache=True, inline="always")
 def slip_velocity(vx: float, vy: float, wx: float, wy: float, R: float):
     """Velocity (m/s) of the ball's contact point with the cloth."""
     return vx - R * wy, vy + R * wx

@@ -23,6 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ...params import P_E_B, P_R
+
 ALCIATORE_A = 9.951e-3
 ALCIATORE_B = 0.108
 ALCIATORE_C = 1.088
@@ -53,7 +55,9 @@ def friction_coefficient(pos, vel, spin, i: int, j: int, R: float) -> float:
 
 
 @njit(cache=True)
-def resolve(pos, vel, spin, i: int, j: int, R: float, e_b: float) -> None:
+def resolve(pos, vel, spin, i: int, j: int, params) -> None:
+    R = params[P_R]
+    e_b = params[P_E_B]
     u_b = friction_coefficient(pos, vel, spin, i, j, R)
     dx = pos[j, 0] - pos[i, 0]
     dy = pos[j, 1] - pos[i, 1]

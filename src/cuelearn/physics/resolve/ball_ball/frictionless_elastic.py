@@ -13,7 +13,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def resolve(pos, vel, spin, i: int, j: int, R: float, e_b: float) -> None:
+def resolve(pos, vel, spin, i: int, j: int, params) -> None:
     dx = pos[j, 0] - pos[i, 0]
     dy = pos[j, 1] - pos[i, 1]
     d = math.sqrt(dx * dx + dy * dy)

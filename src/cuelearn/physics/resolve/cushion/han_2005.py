@@ -18,11 +18,19 @@ import math
 
 from numba import njit
 
+from ...params import P_CUSHION_H, P_E_C, P_F_C, P_M, P_R
+
 
 @njit(cache=True)
-def resolve(vel, spin, i: int, nx: float, ny: float, R: float, m: float, h: float, e_c: float, f_c: float) -> None:
+def resolve(vel, spin, i: int, nx: float, ny: float, params) -> None:
     """Apply the cushion impulse to ball i; (nx, ny) is the unit contact normal,
-    any sign (it is turned to point along the ball's velocity, into the cushion)."""
+    any sign (it is turned to point along the ball's velocity, into the cushion).
+    Contact height h is the table's cushion height; e_c, f_c the ball's."""
+    R = params[P_R]
+    m = params[P_M]
+    h = params[P_CUSHION_H]
+    e_c = params[P_E_C]
+    f_c = params[P_F_C]
     if nx * vel[i, 0] + ny * vel[i, 1] < 0.0:
         nx, ny = -nx, -ny
     psi = math.atan2(ny, nx)

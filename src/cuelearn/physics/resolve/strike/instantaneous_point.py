@@ -1,22 +1,26 @@
 """Cue strike: the instantaneous, point-like stick-ball model.
 
 Alciatore, TP A-30 (billiards.colostate.edu/technical_proofs/new/TP_A-30.pdf),
-as in pooltool 0.6.0 ``InstantaneousPoint`` with squirt from TP A-31.
+as in pooltool 0.6.0 ``InstantaneousPoint``, with squirt from TP A-31.
 
 A shot is ``(V0, phi, theta, a, b)``: V0 the cue speed (m/s), phi the aiming
 direction (degrees counter-clockwise from +x), theta the cue elevation
 (degrees), a and b the tip offsets from the ball centre as fractions of R
 (a > 0 hits left of centre, giving left side spin; b > 0 above centre,
 giving top spin). As in pooltool, a and b are used directly (no tip radius),
-and the vertical component of the ball velocity is dropped.
+the vertical component of the ball velocity is dropped, the squirt angle is
+scaled by ``squirt_throttle`` and the spin by ``english_throttle`` (both 1 by
+default: the model as derived).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
+
+from ...params import P_CUE_END_M, P_CUE_M, P_ENGLISH_THROTTLE, P_M, P_R, P_SQUIRT_THROTTLE
+from ...state import SLIDING
 
 
 @njit(cache=True)
@@ -28,7 +32,8 @@ def squirt_angle(m: float, end_mass: float, a: float, throttle: float) -> float:
 
 @njit(cache=True)
 def strike_velocity(m: float, M: float, R: float, end_mass: float,
-                    V0: float, phi_deg: float, theta_deg: float, a: float, b: float):
+                    V0: float, phi_deg: float, theta_deg: float, a: float, b: float,
+                    english_throttle: float = 1.0, squirt_throttle: float = 1.0):
     """Ball velocity (vx, vy) in m/s and spin (wx, wy, wz) in rad/s just after the strike."""
     theta = theta_deg * math.pi / 180.0
     phi = phi_deg * math.pi / 180.0
@@ -53,6 +58,22 @@ def strike_velocity(m: float, M: float, R: float, end_mass: float,
     wx = cr * wBx - sr * wBy
     wy = sr * wBx + cr * wBy
     # squirt rotates the velocity, not the spin
-    alpha = squirt_angle(m, end_mass, a, 1.0)
+    alpha = squirt_angle(m, end_mass, a, squirt_throttle)
     ca, sa = math.cos(alpha), math.sin(alpha)
-    return ca * vx - sa * vy, sa * vx + ca * vy, wx, wy, wBz
+    return (ca * vx - sa * vy, sa * vx + ca * vy,
+            wx * english_throttle, wy * english_throttle, wBz * english_throttle)
+
+
+@njit(cache=True)
+def resolve(vel, spin, motion, i: int, strike, params) -> None:
+    """Strike ball i with ``strike`` = (V0, phi, theta, a, b); it starts sliding."""
+    vx, vy, wx, wy, wz = strike_velocity(
+        params[P_M], params[P_CUE_M], params[P_R], params[P_CUE_END_M],
+        strike[0], strike[1], strike[2], strike[3], strike[4],
+        params[P_ENGLISH_THROTTLE], params[P_SQUIRT_THROTTLE])
+    vel[i, 0] = vx
+    vel[i, 1] = vy
+    spin[i, 0] = wx
+    spin[i, 1] = wy
+    spin[i, 2] = wz
+    motion[i] = SLIDING

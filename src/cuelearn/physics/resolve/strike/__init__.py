@@ -1,0 +1,1 @@
+"""Cue-strike (stick-ball) models."""

@@ -1,0 +1,1 @@
+"""Motion-transition models (sliding -> rolling -> spinning -> stationary)."""
