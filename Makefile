@@ -16,6 +16,8 @@ $(STAMP): pyproject.toml
 	# setuptools' editable wheels carry no data files: put the Gymnasium
 	# registration hook (see src/cuelearn/_gymnasium_plugin.py) in place by hand
 	$(PY) -c "import shutil, sysconfig; shutil.copy('src/cuelearn-gymnasium.pth', sysconfig.get_path('purelib'))"
+	# compile the simulator now, once (numba caches it on disk), not on the first command
+	$(PY) -c "from cuelearn.physics import warm_cache; warm_cache()"
 	touch $(STAMP)
 
 venv: $(STAMP)

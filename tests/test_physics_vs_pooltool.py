@@ -2,9 +2,10 @@
 
 The reference outcomes in ``tests/data/diff_reference.jsonl`` were made by
 pooltool itself from ``tests/data/diff_scenarios.jsonl`` (see
-``tools/pooltool_reference/README.md``), so CI needs no pooltool. A scenario
-agrees when the same balls are pocketed in the same pockets and every final
-position is within 1 mm.
+``tools/pooltool_reference/README.md``), so CI needs no pooltool. Every
+scenario must agree: the same balls pocketed in the same pockets and every
+final position within 1 micrometre (they agree to about 1e-9 m; a real
+disagreement, a changed path, is millimetres or more).
 """
 
 import json
@@ -15,8 +16,7 @@ import pytest
 from cuelearn.physics import simulate
 from cuelearn.physics.io import parse_request, response
 
-TOLERANCE_M = 1e-3
-REQUIRED_AGREEMENT = 0.98
+TOLERANCE_M = 1e-6
 
 
 def _load(path):
@@ -37,7 +37,7 @@ def comparison(data_dir):
         err = max(np.hypot(ours["balls"][b]["x"] - ref["balls"][b]["x"], ours["balls"][b]["y"] - ref["balls"][b]["y"])
                   for b in ref["balls"])
         rows.append({"id": sc["id"], "tags": sc.get("tags", []), "same_pots": same_pots, "err": err,
-                     "ours": ours, "ref": ref})
+                     "ours": ours, "ref": ref, "strike": "strike" in sc})
     return rows
 
 
@@ -51,19 +51,17 @@ def test_reference_covers_the_required_scenarios(comparison):
 
 
 def test_agrees_with_pooltool_on_pots_and_final_positions(comparison):
-    agree = [r["same_pots"] and r["err"] <= TOLERANCE_M for r in comparison]
-    rate = float(np.mean(agree))
     worst = sorted(comparison, key=lambda r: -r["err"])[:3]
-    print(f"agreement with pooltool 0.6.0: {sum(agree)}/{len(agree)} = {rate:.1%}; "
-          f"worst position errors (m): {[round(r['err'], 6) for r in worst]}")
-    assert rate >= REQUIRED_AGREEMENT
+    print(f"worst position errors against pooltool 0.6.0 (m): {[(r['id'], r['err']) for r in worst]}")
+    assert all(r["same_pots"] for r in comparison), [r["id"] for r in comparison if not r["same_pots"]]
+    assert worst[0]["err"] <= TOLERANCE_M, worst[0]["id"]
 
 
 def test_first_hit_and_cushion_counts_match_pooltool(comparison):
-    close = [r for r in comparison if r["same_pots"] and r["err"] <= TOLERANCE_M]
-    first = np.mean([r["ours"]["first_hit"] == r["ref"]["first_hit"] for r in close])
-    cushions = np.mean([r["ours"]["cushion_hits"] == r["ref"]["cushion_hits"] for r in close])
-    events = np.mean([r["ours"]["events"] == r["ref"]["events"] for r in close])
-    assert first >= 0.99
-    assert cushions >= 0.95
-    assert events >= 0.95  # same events (collisions, transitions, pockets), the strike excluded
+    # the reference records first_hit for strikes only (null without one; cuelearn
+    # then reports the first ball the "cue" ball touches)
+    struck = [r for r in comparison if r["strike"]]
+    assert [r["id"] for r in struck if r["ours"]["first_hit"] != r["ref"]["first_hit"]] == []
+    assert [r["id"] for r in comparison if r["ours"]["cushion_hits"] != r["ref"]["cushion_hits"]] == []
+    # the same events (collisions, transitions, pockets), the strike excluded
+    assert [r["id"] for r in comparison if r["ours"]["events"] != r["ref"]["events"]] == []

@@ -2,23 +2,31 @@
 
     cuelearn render [--layout rack|random|FILE] [--seed S] [--table T] [--width PX] --out table.png
 
-``--layout`` is ``rack`` (default), ``random`` (seeded by ``--seed``) or a
-layout JSON file (format in docs/game.md; its ``table`` is used unless
-``--table`` is given). ``--width`` is the picture's width in pixels (height
-is half of it); ``--paper`` draws the networks' exact 256 x 128 view
-instead (no antialiasing, ``--width`` ignored).
+``--layout`` is ``rack`` (default), ``random`` (seeded by ``--seed``; without
+one, the seed drawn is printed on stderr) or a layout JSON file (format in
+docs/game.md; its ``table`` is used unless ``--table`` is given). ``--width``
+is the picture's width in pixels (height is half of it; at most 4096, a few
+seconds' work); the picture marks the directions of phi = 0 and 90 degrees
+(docs/physics.md, "Frame and angles"). ``--paper`` draws the networks' exact
+256 x 128 view instead (no antialiasing, no marks, ``--width`` ignored).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+
+from cuelearn.cli.arguments import SEED_MAX, seed
+
+MIN_WIDTH, MAX_WIDTH = 16, 4096
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--layout", default="rack", help="rack (default), random, or a layout JSON file")
-    parser.add_argument("--seed", type=int, default=None, help="seed of a random layout")
+    parser.add_argument("--seed", type=seed, default=None, help=f"seed of a random layout, 0 to {SEED_MAX:,}")
     parser.add_argument("--table", default=None, help="table preset (default: the layout file's, else pool-7ft)")
-    parser.add_argument("--width", type=int, default=1024, help="picture width in pixels (default 1024)")
+    parser.add_argument("--width", type=int, default=1024,
+                        help=f"picture width in pixels, {MIN_WIDTH} to {MAX_WIDTH} (default 1024)")
     parser.add_argument("--paper", action="store_true", help="the paper's exact 256x128 view, not antialiased")
     parser.add_argument("--out", required=True, help="output PNG path")
 
@@ -38,7 +46,15 @@ def resolve_layout(args):
             return table, rack_layout(table)
         if args.layout == "random":
             table = table or "pool-7ft"
-            return table, random_layout(args.seed, table)
+            seed_ = args.seed
+            if seed_ is None:
+                import secrets
+
+                seed_ = secrets.randbelow(SEED_MAX + 1)
+                command = getattr(args, "command", "render")
+                print(f"cuelearn {command}: random layout seed {seed_} (--seed {seed_} draws it again)",
+                      file=sys.stderr)
+            return table, random_layout(seed_, table)
         layout = load_layout(args.layout)
     except LayoutError as exc:
         raise UserError(str(exc)) from None
@@ -58,12 +74,12 @@ def run(args) -> int:
         raise UserError(f"--out must name a .png file, got {args.out!r}")
     if not out.parent.exists():
         raise UserError(f"output folder {str(out.parent)!r} does not exist")
-    if not args.paper and not 16 <= args.width <= 16384:
-        raise UserError(f"--width must be between 16 and 16384 pixels, got {args.width}")
+    if not args.paper and not MIN_WIDTH <= args.width <= MAX_WIDTH:
+        raise UserError(f"--width must be between {MIN_WIDTH} and {MAX_WIDTH} pixels, got {args.width}")
     table, layout = resolve_layout(args)
     view = TopView(table, 256, 128) if args.paper else TopView(table, args.width, antialias=True)
     try:
-        view.save_png(layout.to_state(), out)
+        view.save_png(layout.to_state(), out, compass=not args.paper)
     except OSError as exc:
         raise UserError(f"cannot write {args.out!r}: {exc.strerror or exc}") from None
     print(f"wrote {out} ({view.width}x{view.height}, {table}, {len(layout.reds)} reds)")

@@ -1,11 +1,13 @@
 """``cuelearn shot``: play one shot of the paper's game and print the outcome.
 
-    cuelearn shot --power P --angle RAD [--layout rack|random|FILE] [--seed S] [--table T]
+    cuelearn shot --power P (--angle RAD | --phi DEG) [--layout rack|random|FILE] [--seed S] [--table T]
                   [--theta DEG] [--a A] [--b B] [--max-speed V] [--gif shot.gif] [--mp4 shot.mp4] [--json]
 
-``--power`` in [0, 1] (cue speed ``power * max_speed``, default 6 m/s),
-``--angle`` in radians counter-clockwise from +x (the direction the white is
-sent; +y, pi/2, is up the table toward the rack). With ``--json``: one JSON
+``--power`` in [0, 1] (cue speed ``power * max_speed``, default 6 m/s); the
+direction the white is sent, counter-clockwise from +x (across the table),
+either ``--angle`` in radians (the game's action) or ``--phi`` in degrees
+(``cuelearn simulate``'s unit): pi/2 = 90 degrees is +y, up the table toward
+the rack (docs/physics.md, "Frame and angles"). With ``--json``: one JSON
 object with ``reward``, ``potted`` (ids), ``pockets``, ``white_potted``,
 ``white_pocket``, ``first_hit``, ``hit_red``, ``cushion_hits``, ``balls``
 (where each ball came to rest: x, y in m and its pocket or null),
@@ -17,12 +19,16 @@ from __future__ import annotations
 
 import argparse
 
+from cuelearn.cli.arguments import SEED_MAX, seed
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--power", type=float, required=True, help="shot power in [0, 1]")
-    parser.add_argument("--angle", type=float, required=True, help="direction of the white, radians from +x")
+    aim = parser.add_mutually_exclusive_group(required=True)
+    aim.add_argument("--angle", type=float, help="direction of the white, radians counter-clockwise from +x")
+    aim.add_argument("--phi", type=float, help="direction of the white, degrees counter-clockwise from +x")
     parser.add_argument("--layout", default="rack", help="rack (default), random, or a layout JSON file")
-    parser.add_argument("--seed", type=int, default=None, help="seed of a random layout")
+    parser.add_argument("--seed", type=seed, default=None, help=f"seed of a random layout, 0 to {SEED_MAX:,}")
     parser.add_argument("--table", default=None, help="table preset (default: the layout file's, else pool-7ft)")
     parser.add_argument("--theta", type=float, default=0.0, help="cue elevation, degrees (default 0)")
     parser.add_argument("--a", type=float, default=0.0, help="side spin: tip offset in ball radii (default 0)")
@@ -77,6 +83,10 @@ def run(args) -> int:
 
     if not (math.isfinite(args.power) and 0.0 <= args.power <= 1.0):
         raise UserError(f"--power must be a number in [0, 1], got {args.power}")
+    if args.phi is not None:
+        if not (math.isfinite(args.phi) and abs(args.phi) <= 360.0):
+            raise UserError(f"--phi must be a number of degrees in [-360, 360], got {args.phi}")
+        args.angle = math.radians(args.phi)
     if not math.isfinite(args.angle):
         raise UserError(f"--angle must be a finite number of radians, got {args.angle}")
     if not (math.isfinite(args.max_speed) and args.max_speed > 0):

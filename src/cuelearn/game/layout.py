@@ -379,22 +379,31 @@ def parse_layout(obj, params: BallParams = _DEFAULT_PARAMS, where: str = "layout
     return layout
 
 
+# A layout file of 16 balls is under 1 kB; anything much larger is not one.
+MAX_LAYOUT_BYTES = 64 * 1024
+
+
 def load_layout(path: str | Path, params: BallParams = _DEFAULT_PARAMS) -> Layout:
-    """Read and check a layout file (format in the module docstring).
+    """Read and check a layout file (format in the module docstring). At most
+    ``MAX_LAYOUT_BYTES`` are read (a device or a huge file is refused without
+    reading it all), as strict JSON (UTF-8, bounded nesting and integers).
 
     Raises:
         LayoutError: unreadable file, bad JSON, or a bad layout (one sentence).
     """
+    from ..physics.io import loads
+
     p = Path(path)
+    where = f"layout file {str(p)!r}"
     try:
-        text = p.read_text()
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_LAYOUT_BYTES + 1)
     except OSError as exc:
-        raise LayoutError(f"cannot read layout file {str(p)!r}: {exc.strerror or exc}") from None
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise LayoutError(f"layout file {str(p)!r} is not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return parse_layout(obj, params, where=f"layout file {str(p)!r}")
+        raise LayoutError(f"cannot read {where}: {exc.strerror or exc}") from None
+    if len(data) > MAX_LAYOUT_BYTES:
+        raise LayoutError(f"{where} is larger than {MAX_LAYOUT_BYTES // 1024} kB; a layout file is under 1 kB")
+    obj = loads(data, where, LayoutError)
+    return parse_layout(obj, params, where=where)
 
 
 def layout_from_spec(spec, table: Table | str = "pool-7ft", seed=None,

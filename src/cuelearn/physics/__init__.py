@@ -8,7 +8,7 @@
 '1'
 """
 
-from ._cache import ensure_fresh_cache
+from ._cache import ensure_fresh_cache, warm as warm_cache
 
 ensure_fresh_cache()
 
@@ -24,5 +24,5 @@ __all__ = [
     "BallParams", "BallState", "BatchResult", "CueParams", "EventLog", "Models", "ShotResult", "Strike",
     "Table", "simulate", "simulate_batch", "validate_state", "get_table", "TABLE_NAMES", "DEFAULT_TABLE",
     "BALL_BALL_MODELS", "CUSHION_MODELS", "MOTION_NAMES", "STATIONARY", "SPINNING", "SLIDING", "ROLLING",
-    "POCKETED", "DEFAULT_MAX_EVENTS", "DEFAULT_T_MAX", "REGISTRIES",
+    "POCKETED", "DEFAULT_MAX_EVENTS", "DEFAULT_T_MAX", "REGISTRIES", "warm_cache",
 ]

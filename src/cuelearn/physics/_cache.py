@@ -40,3 +40,15 @@ def ensure_fresh_cache() -> None:
     except OSError:
         # a read-only install: numba falls back to its own cache rules
         pass
+
+
+def warm() -> None:
+    """Compile (or load) the simulator's kernels once, e.g. right after
+    installing (the Makefile does), so that no later command waits for it."""
+    from . import BallState, Strike, simulate, simulate_batch
+
+    state = BallState.at_rest(["cue", "1"], [[0.5, 0.5], [0.5, 1.0]])
+    simulate("pool-7ft", state, Strike("cue", 1.0, 90.0))
+    simulate("pool-7ft", state, Strike("cue", 1.0, 90.0), record=False)
+    batch = BallState(state.ids, state.pos[None], state.vel[None], state.spin[None], state.motion[None])
+    simulate_batch("pool-7ft", batch, [[1.0, 90.0, 0.0, 0.0, 0.0]], 0)

@@ -17,6 +17,8 @@ the same table.
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +42,15 @@ LOG_WIDTH = 8  # x, y, vx, vy, wx, wy, wz, motion
 DEFAULT_MAX_EVENTS = 10_000
 DEFAULT_T_MAX = 600.0
 MAX_EVENTS_LIMIT = 1_000_000  # the most events a shot may be allowed (the log holds that many)
+
+# Physical ranges of the inputs (docs/physics.md, "Input ranges"). A cue moves
+# at up to about 12 m/s in the hardest breaks; a 20 m/s cue sends a ball at
+# up to about 30 m/s with up to about 2,600 rad/s of spin.
+V0_MAX = 20.0        # cue speed, m/s
+SPEED_MAX = 30.0     # ball speed, m/s
+SPIN_MAX = 3000.0    # ball angular speed |w|, rad/s
+PHI_MAX = 360.0      # |phi|, degrees
+CUE_BALL_ID = "cue"  # without a strike, first_hit is the first ball this one touches (pooltool's convention)
 
 
 @njit(cache=True)
@@ -181,6 +192,26 @@ def _struck(state, strike_ball, strike, codes, params) -> None:
 # Python API
 # --------------------------------------------------------------------------
 
+COMPILING_MESSAGE = "cuelearn: compiling the simulator once (about 20 s)..."
+_announced = False
+
+
+def _announce_compile(kernel) -> None:
+    """One line on stderr before the first compilation of ``kernel`` when its
+    on-disk cache is cold (a first run after installing, or after the physics
+    sources changed): otherwise the first call would sit silent for ~20 s."""
+    global _announced
+    if _announced or kernel.signatures:
+        return
+    try:
+        cold = not os.path.exists(kernel._cache._cache_file._index_path)
+    except AttributeError:  # numba's cache internals moved: say nothing
+        return
+    if cold:
+        _announced = True
+        print(COMPILING_MESSAGE, file=sys.stderr, flush=True)
+
+
 
 @dataclass(frozen=True)
 class Strike:
@@ -200,8 +231,10 @@ class Strike:
             v = getattr(self, name)
             if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
                 raise ValueError(f"strike {name} must be a finite number, got {v!r}")
-        if self.V0 < 0:
-            raise ValueError(f"strike V0 must be >= 0 m/s, got {self.V0}")
+        if not 0.0 <= self.V0 <= V0_MAX:
+            raise ValueError(f"strike V0 must be in [0, {V0_MAX:g}] m/s, got {self.V0!r}")
+        if not -PHI_MAX <= self.phi <= PHI_MAX:
+            raise ValueError(f"strike phi must be in [-{PHI_MAX:g}, {PHI_MAX:g}] degrees, got {self.phi!r}")
         if not 0.0 <= self.theta < 90.0:
             raise ValueError(f"strike theta must be in [0, 90) degrees, got {self.theta}")
         if self.a * self.a + self.b * self.b >= 1.0:
@@ -241,7 +274,8 @@ class ShotResult:
     state: final ball state. events: the event log (None if not recorded).
     n_events: collisions, transitions and pocketings (the strike is not an
     event). duration: time of the last event (s). first_hit: row of the first
-    ball the struck ball touched (-1 if none). cushion_hits: cushion and jaw
+    ball the struck ball touched; without a strike, of the first ball the ball
+    with id ``"cue"`` touched (pooltool's convention); -1 if none. cushion_hits: cushion and jaw
     contacts of all balls; ball_cushion_hits: per ball. truncated: the shot hit
     ``max_events`` or ``t_max`` before every ball came to rest.
     """
@@ -282,14 +316,35 @@ def _strike_row(state: BallState, strike: Strike | None) -> tuple[int, np.ndarra
     return int(idx), strike.as_array()
 
 
+def _cue_row(ids) -> int:
+    """Row of the ball with id ``CUE_BALL_ID`` (-1 if there is none)."""
+    return ids.index(CUE_BALL_ID) if CUE_BALL_ID in ids else -1
+
+
+def _check_limits(max_events, t_max) -> None:
+    if isinstance(max_events, bool) or not isinstance(max_events, (int, np.integer)) \
+            or not 1 <= max_events <= MAX_EVENTS_LIMIT:
+        raise ValueError(f"max_events must be an integer in [1, {MAX_EVENTS_LIMIT:,}], got {max_events!r}")
+    if not (isinstance(t_max, (int, float, np.integer, np.floating)) and 0.0 < t_max < np.inf):
+        raise ValueError(f"t_max must be a positive finite number of seconds, got {t_max!r}")
+
+
 def validate_state(table: Table, state: BallState, params: BallParams = BallParams()) -> None:
-    """Raise ValueError (one clear sentence) for non-finite numbers, balls off
-    the cloth or overlapping balls. Pocketed balls are not checked."""
+    """Raise ValueError (one clear sentence) for non-finite numbers, speeds or
+    spins outside their physical ranges (``SPEED_MAX``, ``SPIN_MAX``), balls
+    off the cloth or overlapping balls. Pocketed balls are not checked."""
     R = params.R
     for name in ("pos", "vel", "spin"):
         arr = getattr(state, name)
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"ball {name} contains NaN or infinite values")
+    for name, arr, limit, unit in (("speed", state.vel, SPEED_MAX, "m/s"), ("spin", state.spin, SPIN_MAX, "rad/s")):
+        norm = np.sqrt((arr ** 2).sum(-1))
+        bad = np.flatnonzero((norm > limit) & (state.motion != POCKETED))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"ball {state.ids[i]!r} {name} {norm[i]:.4g} {unit} is outside the physical range "
+                             f"(at most {limit:g} {unit})")
     on = state.motion != POCKETED
     pos = state.pos
     for i in np.flatnonzero(on):
@@ -318,11 +373,12 @@ def simulate(table: Table | str, state: BallState, strike: Strike | None = None,
     reaches either is reported as truncated.
     """
     table = _resolve_table(table)
+    _check_limits(max_events, t_max)
     if validate:
         validate_state(table, state, params)
     s = state.copy()
     strike_ball, strike_arr = _strike_row(s, strike)
-    hit_ball = strike_ball
+    hit_ball = strike_ball if strike is not None else _cue_row(s.ids)
     p = pack_params(params, table.cushion_height, cue)
     cap = int(max_events) if record else 0
     log = (np.empty(cap), np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
@@ -330,6 +386,7 @@ def simulate(table: Table | str, state: BallState, strike: Strike | None = None,
     stats = np.zeros(N_STATS, dtype=np.int64)
     hits = np.zeros(s.n, dtype=np.int64)
     tab = (table.linear, table.circular, table.pockets)
+    _announce_compile(_run)
     initial = None
     if record:
         # the state right after the strike is where the log starts
@@ -383,10 +440,12 @@ def simulate_batch(table: Table | str, states: BallState, strikes: np.ndarray | 
     ``states`` holds (B, n, ...) arrays (all tables share ids and ball count;
     pad with pocketed balls). ``strikes`` is (B, 5): V0, phi, theta, a, b per
     table (rows with V0 = 0 strike nothing); ``strike_ball`` the struck row,
-    one for all or one per table (-1: none). Each table's result is
-    bit-identical to ``simulate`` on it.
+    one for all or one per table (-1: none; first_hit then follows the ball
+    with id ``"cue"``). Each table's result is bit-identical to ``simulate``
+    on it.
     """
     table = _resolve_table(table)
+    _check_limits(max_events, t_max)
     pos = np.array(states.pos, dtype=np.float64, copy=True)
     if pos.ndim != 3:
         raise ValueError("simulate_batch needs states with a leading table axis: pos of shape (B, n, 2)")
@@ -406,17 +465,25 @@ def simulate_batch(table: Table | str, states: BallState, strikes: np.ndarray | 
     if validate:
         if not np.all(np.isfinite(strikes)):
             raise ValueError("strikes contain NaN or infinite values")
-        if np.any(strikes[:, 0] < 0):
-            raise ValueError("strike V0 must be >= 0 m/s")
+        V0, phi, theta, a, b = strikes.T
+        if np.any((V0 < 0) | (V0 > V0_MAX)):
+            raise ValueError(f"strike V0 must be in [0, {V0_MAX:g}] m/s")
+        if np.any(np.abs(phi) > PHI_MAX):
+            raise ValueError(f"strike phi must be in [-{PHI_MAX:g}, {PHI_MAX:g}] degrees")
+        if np.any((theta < 0) | (theta >= 90)):
+            raise ValueError("strike theta must be in [0, 90) degrees")
+        if np.any(a * a + b * b >= 1):
+            raise ValueError("strike tip offsets (a, b) must lie inside the ball (a^2 + b^2 < 1)")
         if np.any((sb < -1) | (sb >= n)):
             raise ValueError("strike_ball out of range")
         for b in range(B):
             validate_state(table, BallState(states.ids, pos[b], vel[b], spin[b], motion[b], pocket[b]), params)
-    hit = sb
+    hit = np.where(sb >= 0, sb, _cue_row(tuple(states.ids)))
     p = pack_params(params, table.cushion_height, cue)
     stats = np.zeros((B, N_STATS), dtype=np.int64)
     duration = np.zeros(B)
     hits = np.zeros((B, n), dtype=np.int64)
+    _announce_compile(_run_batch)
     _run_batch((pos, vel, spin, motion, pocket), (table.linear, table.circular, table.pockets), p, models.codes,
                sb, strikes, hit, (int(max_events), float(t_max)), (stats, hits), duration)
     out = BallState(states.ids, pos, vel, spin, motion, pocket)

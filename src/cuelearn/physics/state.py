@@ -47,6 +47,10 @@ class BallState:
         self.pocket = np.ascontiguousarray(self.pocket, dtype=np.int64)
         self.ids = tuple(self.ids)
         n = len(self.ids)
+        if len(set(self.ids)) != n:
+            seen = set()
+            dup = next(b for b in self.ids if b in seen or seen.add(b))
+            raise ValueError(f"ball id {dup!r} is used by more than one ball; ids must be unique")
         if self.pos.shape[-2:] != (n, 2) or self.vel.shape[-2:] != (n, 2) or self.spin.shape[-2:] != (n, 3):
             raise ValueError("pos, vel and spin must have shapes (n, 2), (n, 2), (n, 3) for n ids")
 

@@ -16,12 +16,13 @@ red and white balls. The paper's grayscale is ``0.3 B + 0 G + 0.7 R``,
 rounded half up to uint8 (:func:`to_gray`); the palette keeps every class
 distinct in it (pocket 0, cloth 36, rail 53, cushion 110, red 159, white 245).
 
-Speed: the background (cloth, cushions, pockets) is drawn once per view; a
-frame is a copy of it plus one precomputed disc mask per ball stamped with
-numpy slicing (ball centres quantised to a quarter pixel). That is about
-0.1 ms a frame at 256 x 128 (see ``docs/benchmarks.md``). With
-``antialias=True`` (pictures for people) the background is supersampled and
-each ball is blended by its exact pixel coverage; slower, any resolution.
+Speed: the background (cloth, cushions, pockets) is drawn once per view, in
+strips of rows (its memory is bounded, its time proportional to the pixels);
+a frame is a copy of it plus one precomputed disc mask per ball stamped with
+numpy slicing (ball centres quantised to a quarter pixel); timings in
+``docs/benchmarks.md``. With ``antialias=True`` (pictures for people) the
+background is supersampled 3 x 3 and each ball is blended by its exact pixel
+coverage.
 """
 
 from __future__ import annotations
@@ -264,42 +265,117 @@ class TopView:
             self._stamp(out, float(u), float(v), _gray_of(c))
         return out
 
-    def save_png(self, state: BallState, path) -> None:
-        """Write the top view of ``state`` as a PNG (RGB)."""
+    def draw_compass(self, rgb: np.ndarray) -> np.ndarray:
+        """Mark the directions of phi = 0 and 90 degrees (+x, down the picture,
+        and +y, to the right) with two arrows on the rail left of the cloth
+        (RGB image, in place). Pictures too small for it are left alone."""
+        from PIL import Image, ImageDraw, ImageFont
+
+        free = self.u0 - float(self.table.specs.get("cushion_width", 0.05)) * self.scale  # rail strip, px
+        if free < 24:
+            return rgb
+        L = 0.7 * free
+        size = max(8, int(round(free / 3.5)))
+        font = ImageFont.load_default(size=size)
+        c0 = 0.12 * free
+        r0 = self.height / 2 - L / 2
+        lw = max(1, int(round(free / 30)))
+        head = max(3.0, L / 5)
+        colour = (235, 225, 190)
+        pic = Image.fromarray(rgb, "RGB")
+        draw = ImageDraw.Draw(pic)
+        for (c1, r1), label in (((c0, r0 + L), "0°"), ((c0 + L, r0), "90°")):
+            draw.line([(c0, r0), (c1, r1)], fill=colour, width=lw)
+            dc, dr = (c1 - c0) / L, (r1 - r0) / L  # unit direction, then the arrow head
+            draw.polygon([(c1 + dc * head * 0.5, r1 + dr * head * 0.5),
+                          (c1 - dc * head - dr * head * 0.6, r1 - dr * head + dc * head * 0.6),
+                          (c1 - dc * head + dr * head * 0.6, r1 - dr * head - dc * head * 0.6)], fill=colour)
+            if label == "0°":
+                draw.text((c1 + head, r1), label, fill=colour, font=font, anchor="lm")
+            else:
+                draw.text((c1, r1 - head), label, fill=colour, font=font, anchor="mb")
+        rgb[...] = np.asarray(pic)
+        return rgb
+
+    def save_png(self, state: BallState, path, compass: bool = False) -> None:
+        """Write the top view of ``state`` as a PNG (RGB); ``compass`` marks the
+        directions of phi = 0 and 90 degrees (``draw_compass``)."""
         from PIL import Image
 
-        Image.fromarray(self.render_rgb(state), "RGB").save(path, format="PNG")
+        rgb = self.render_rgb(state)
+        if compass:
+            self.draw_compass(rgb)
+        Image.fromarray(rgb, "RGB").save(path, format="PNG")
+
+
+# Backgrounds of up to this many pixels are kept for reuse (views of the same
+# size share one); a picture for people of many megapixels is drawn afresh.
+_CACHE_PIXELS = 1 << 20
+# Samples drawn at once: the background is drawn in strips of rows, so its
+# memory is bounded (tens of MB) whatever the picture's size.
+_STRIP_SAMPLES = 1 << 21
 
 
 def _background(table: Table, W: int, H: int, s: float, u0: float, v0: float, ss: int) -> np.ndarray:
-    return _background_cached(table.name, table, W, H, s, u0, v0, ss).copy()
+    if W * H <= _CACHE_PIXELS:
+        return _background_cached(table.name, table, W, H, s, u0, v0, ss).copy()
+    return _draw_background(table, W, H, s, u0, v0, ss)
 
 
 @lru_cache(maxsize=32)
 def _background_cached(_name, table: Table, W: int, H: int, s: float, u0: float, v0: float, ss: int) -> np.ndarray:
+    return _draw_background(table, W, H, s, u0, v0, ss)
+
+
+def _span(coords: np.ndarray, lo: float, hi: float) -> slice:
+    """The index range of the increasing ``coords`` within [lo, hi]."""
+    return slice(int(np.searchsorted(coords, lo, "left")), int(np.searchsorted(coords, hi, "right")))
+
+
+def _draw_background(table: Table, W: int, H: int, s: float, u0: float, v0: float, ss: int) -> np.ndarray:
     """The static picture: rail, cushions, cloth, pocket mouths and pockets,
-    sampled at ss x ss points per pixel and averaged."""
+    sampled at ss x ss points per pixel and averaged. Drawn in strips of rows;
+    the small shapes (mouths, jaws, pockets) are only tested inside their
+    bounding boxes, so the work is proportional to the pixels."""
     off = (np.arange(ss) + 0.5) / ss
-    cols = (np.arange(W)[:, None] + off[None, :]).ravel()
-    rows = (np.arange(H)[:, None] + off[None, :]).ravel()
-    y = (cols[None, :] - u0) / s
-    x = (rows[:, None] - v0) / s
-    x, y = np.broadcast_arrays(x, y)
+    y = (((np.arange(W)[:, None] + off[None, :]).ravel()) - u0) / s  # table y of each sample column
     w, l = table.width, table.length
     cw = float(table.specs.get("cushion_width", 0.05))
-    label = np.zeros(x.shape, dtype=np.uint8)  # 0 rail
-    band = (x >= -cw) & (x <= w + cw) & (y >= -cw) & (y <= l + cw)
-    label[band] = 1  # cushion
-    in_rect = (x >= 0) & (x <= w) & (y >= 0) & (y <= l)
-    cloth = in_rect.copy()
+    pad = 2.0 / s  # bounding boxes are padded by two pixels
+    mouths = []
     for poly in _mouth_polygons(table):
-        cloth |= _points_in_polygon(x, y, poly)
-    label[cloth] = 2
-    band &= ~in_rect
-    for cx, cy, r in table.circular:  # rounded jaw noses are cushion (within the cushion band)
-        label[band & ((x - cx) ** 2 + (y - cy) ** 2 <= r * r)] = 1
-    for cx, cy, r, _d in table.pockets:
-        label[(x - cx) ** 2 + (y - cy) ** 2 <= r * r] = 3
-    lut = np.array([PALETTE[c] for c in _CLASSES], dtype=np.float64)
-    img = lut[label].reshape(H, ss, W, ss, 3).mean(axis=(1, 3))
-    return np.rint(img).astype(np.uint8)
+        (x0, y0), (x1, y1) = poly.min(axis=0), poly.max(axis=0)
+        mouths.append((poly, x0 - pad, x1 + pad, _span(y, y0 - pad, y1 + pad)))
+    discs = [(1, float(cx), float(cy), float(r), True) for cx, cy, r in table.circular]
+    discs += [(3, float(cx), float(cy), float(r), False) for cx, cy, r, _d in table.pockets]
+    lut = np.array([PALETTE[c] for c in _CLASSES], dtype=np.uint16)
+    y_band = (y >= -cw) & (y <= l + cw)
+    y_rect = (y >= 0) & (y <= l)
+    img = np.empty((H, W, 3), dtype=np.uint8)
+    rows_per = max(1, _STRIP_SAMPLES // (W * ss * ss))
+    for r0 in range(0, H, rows_per):
+        r1 = min(H, r0 + rows_per)
+        x = (((np.arange(r0, r1)[:, None] + off[None, :]).ravel()) - v0) / s  # table x of each sample row
+        band = ((x >= -cw) & (x <= w + cw))[:, None] & y_band[None, :]
+        in_rect = ((x >= 0) & (x <= w))[:, None] & y_rect[None, :]
+        label = band.astype(np.uint8)  # 0 rail, 1 cushion
+        cloth = in_rect.copy()
+        for poly, x0, x1, cols in mouths:
+            rows = _span(x, x0, x1)
+            if rows.start < rows.stop and cols.start < cols.stop:
+                px, py = np.broadcast_arrays(x[rows, None], y[None, cols])
+                cloth[rows, cols] |= _points_in_polygon(px, py, poly)
+        label[cloth] = 2
+        band &= ~in_rect
+        for cls, cx, cy, r, in_band in discs:
+            m = r + pad
+            rows, cols = _span(x, cx - m, cx + m), _span(y, cy - m, cy + m)
+            if rows.start >= rows.stop or cols.start >= cols.stop:
+                continue
+            inside = (x[rows, None] - cx) ** 2 + (y[None, cols] - cy) ** 2 <= r * r
+            if in_band:  # rounded jaw noses are cushion (within the cushion band)
+                inside &= band[rows, cols]
+            label[rows, cols][inside] = cls
+        total = lut[label].reshape(r1 - r0, ss, W, ss, 3).sum(axis=(1, 3), dtype=np.uint32)
+        img[r0:r1] = np.rint(total / (ss * ss)).astype(np.uint8)
+    return img

@@ -1,0 +1,38 @@
+"""argparse types shared by the subcommands: each refuses a bad value with
+one sentence (argparse then prints the usage and exits with status 2)."""
+
+from __future__ import annotations
+
+import argparse
+
+SEED_MAX = 2 ** 32 - 1
+
+
+def _integer(text: str, what: str) -> int:
+    text = text.strip()
+    digits = len(text.lstrip("+-"))
+    if digits > 30:
+        raise argparse.ArgumentTypeError(f"{what} must be an integer, got a {digits}-digit value")
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from None
+
+
+def seed(text: str) -> int:
+    """A random seed: an integer in 0..2**32 - 1."""
+    value = _integer(text, "the seed")
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"the seed must be an integer from 0 to {SEED_MAX:,}, got {value}")
+    return value
+
+
+def bounded_int(lo: int, hi: int, what: str):
+    """An argparse type for an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        value = _integer(text, what)
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer from {lo:,} to {hi:,}, got {value}")
+        return value
+    parse.__name__ = what.replace(" ", "_")
+    return parse
