@@ -13,9 +13,10 @@ racked table of ``bench/data/racked_200.jsonl``:
 
 "contended" runs one CPU-bound process (a Python busy loop) beside it. Each
 figure is the median over ``--rounds`` interleaved rounds, in shots per
-second. Configurations: numba's default (no variable set, which is what a
-user got before cuelearn chose one), ``omp`` with ``OMP_WAIT_POLICY``
-active / passive, ``workqueue``, and ``tbb`` when it is installed. Prints a
+second. Configurations: numba's default (``NUMBA_THREADING_LAYER=default``
+and no ``OMP_WAIT_POLICY``, what a user got before cuelearn chose a default),
+``omp`` with ``OMP_WAIT_POLICY`` active / passive, ``workqueue``, ``tbb``
+when it is installed, and cuelearn's default (no variable set). Prints a
 Markdown table.
 """
 
@@ -68,13 +69,14 @@ print(json.dumps(out))
 _BUSY = "while True:\n    pass\n"
 
 CONFIGS = {
-    "numba default (no variable set)": {},
+    "numba default": {"NUMBA_THREADING_LAYER": "default"},
     "omp, OMP_WAIT_POLICY=active": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "active"},
     "omp, OMP_WAIT_POLICY=passive": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "passive"},
     "workqueue": {"NUMBA_THREADING_LAYER": "workqueue"},
     "tbb": {"NUMBA_THREADING_LAYER": "tbb"},
+    "cuelearn default (no variable set)": {},
 }
-_CLEAR = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY", "CUELEARN_THREADING_DEFAULT")
+_CLEAR = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY")
 
 
 def _tbb_available() -> bool:
@@ -87,7 +89,7 @@ def _tbb_available() -> bool:
 
 def measure(extra: dict, seconds: float) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in _CLEAR}
-    env.update(extra, NUMBA_NUM_THREADS="2", CUELEARN_THREADING_DEFAULT="off")
+    env.update(extra, NUMBA_NUM_THREADS="2")
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     out = subprocess.run([sys.executable, "-c", _WORKER, str(RACK), str(seconds)], env=env, check=True,
                          capture_output=True, text=True)

@@ -149,3 +149,36 @@ def test_rolling_ball_with_side_spin_keeps_spinning_after_it_stops():
     res = simulate(TABLE, state)
     kinds = [to for _, to in _transitions(res)]
     assert kinds[-2:] == [1, 0]  # rolling -> spinning -> stationary
+
+
+@pytest.mark.parametrize("v0, w0", [((0.3, 1.0), (12.0, -20.0, 5.0)),    # side and top spin, cut direction
+                                    ((0.0, 1.5), (60.0, 0.0, 0.0)),       # backspin (draw): slip ahead of v
+                                    ((-0.8, 0.2), (-10.0, -35.0, -40.0))])  # follow with side spin
+def test_sliding_ball_with_spin_follows_the_closed_form_of_the_slide(v0, w0):
+    """Slide phase with spin: contact-point velocity u = v + R (z x w) shrinks
+    along a fixed direction at (7/2) u_s g, so rolling starts after
+    2 |u0| / (7 u_s g) with velocity v0 - (2/7) u0; the centre moves on
+    r0 + v0 t - 1/2 u_s g t^2 u_hat meanwhile."""
+    R, g, u_s = P.R, P.g, P.u_s
+    r0 = np.array([0.5, 1.0])
+    v0, w0 = np.array(v0), np.array(w0)
+    u0 = np.array([v0[0] - R * w0[1], v0[1] + R * w0[0]])
+    uhat = u0 / np.linalg.norm(u0)
+    t_slide = 2 * np.linalg.norm(u0) / (7 * u_s * g)
+    res = simulate(TABLE, BallState.from_arrays(["cue"], [r0], vel=[v0], spin=[w0]))
+    (t_roll, to), *_ = _transitions(res)
+    assert to == ROLLING
+    assert t_roll == pytest.approx(t_slide, rel=1e-12)
+    for t in (0.25 * t_slide, 0.5 * t_slide, 0.9 * t_slide):
+        s = res.events.state_at(t)
+        v, w = s.vel[0], s.spin[0]
+        u = np.array([v[0] - R * w[1], v[1] + R * w[0]])
+        np.testing.assert_allclose(u, u0 * (1 - t / t_slide), rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(v, v0 - u_s * g * t * uhat, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s.pos[0], r0 + v0 * t - 0.5 * u_s * g * t ** 2 * uhat, rtol=1e-12, atol=1e-12)
+    k = int(np.flatnonzero(res.events.kind == EV_TRANSITION)[0])
+    post = res.events.post_state[k, 0]  # x, y, vx, vy, wx, wy, wz at the start of rolling
+    np.testing.assert_allclose(post[2:4], v0 - 2 / 7 * u0, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(post[0:2], r0 + v0 * t_slide - 0.5 * u_s * g * t_slide ** 2 * uhat, rtol=1e-12)
+    # rolling without slip from there: w_xy = z x v / R
+    np.testing.assert_allclose(post[4:6], [-post[3] / R, post[2] / R], rtol=1e-9)

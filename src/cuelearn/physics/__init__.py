@@ -8,6 +8,10 @@
 '1'
 """
 
+from ._threads import choose_default as _choose_threading
+
+_choose_threading()  # before numba starts its threads
+
 from ._cache import ensure_fresh_cache, warm as warm_cache
 
 ensure_fresh_cache()
