@@ -89,6 +89,7 @@ def _kernel(index_path, signatures=()):
 
 def test_a_cold_cache_is_announced_once_on_stderr(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(engine, "_announced", False)
+    monkeypatch.setattr(engine, "_looked_at", set())
     engine._announce_compile(_kernel(tmp_path / "absent.nbi"))
     engine._announce_compile(_kernel(tmp_path / "absent.nbi"))
     err = capsys.readouterr().err

@@ -3,14 +3,18 @@
 Candidate times are absolute (s): per ball for its motion transition, its
 earliest cushion or jaw contact and its earliest pocket entry; per pair for
 ball-ball contacts. Each ball's position polynomial (``motion.trajectory``)
-is stored relative to ``t_ref``, the time its stored state refers to, so only
+is stored relative to ``T_REF``, the time its stored state refers to, so only
 the balls an event touched are brought up to date and have their candidates
 recomputed. Ties go to transitions, then pockets, then ball-ball collisions,
 then cushions, each in ball order.
 
-The cache is a tuple of arrays (numba has no mutable records that cache to
-disk): ``(traj, t_ref, t_trans, trans_to, t_pair, t_cush, cush_kind,
-cush_idx, t_pocket, pocket_idx)``.
+The cache is a tuple of four arrays (numba has no mutable records that
+cache to disk): ``(traj, t_pair, times, targets)``; ``times`` rows are
+``T_REF, T_TRANS, T_CUSH, T_POCKET`` per ball, ``targets`` rows
+``TRANS_TO, CUSH_KIND, CUSH_IDX, POCKET_IDX`` (the state after the
+transition, EV_CUSHION or EV_JAW and which one, which pocket). Few arrays on
+purpose: numba updates the reference count of every array an uninlined call
+receives (atomically), and in this loop that cost was a third of the time.
 """
 
 from __future__ import annotations
@@ -20,28 +24,27 @@ from numba import njit
 
 from . import motion as mo
 from .detect.ball_ball import ball_ball_time
-from .detect.ball_cushion import jaw_time, linear_cushion_time
-from .detect.ball_pocket import pocket_time
+from .detect.ball_cushion import circle_contact_time, linear_segment_time
+from .detect.ball_pocket import pocket_entry_time
 from .events import EV_BALL_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_TRANSITION
 from .motion import translating
 from .params import P_R
 from .state import POCKETED, ROLLING
 
 
+T_REF, T_TRANS, T_CUSH, T_POCKET = range(4)
+TRANS_TO, CUSH_KIND, CUSH_IDX, POCKET_IDX = range(4)
+
+
 @njit(cache=True)
 def new(n: int):
     """An empty cache for n balls."""
     traj = np.zeros((n, 6))
-    t_ref = np.zeros(n)
-    t_trans = np.full(n, np.inf)
-    trans_to = np.zeros(n, dtype=np.int64)
     t_pair = np.full((n, n), np.inf)
-    t_cush = np.full(n, np.inf)
-    cush_kind = np.zeros(n, dtype=np.int64)
-    cush_idx = np.zeros(n, dtype=np.int64)
-    t_pocket = np.full(n, np.inf)
-    pocket_idx = np.zeros(n, dtype=np.int64)
-    return traj, t_ref, t_trans, trans_to, t_pair, t_cush, cush_kind, cush_idx, t_pocket, pocket_idx
+    times = np.full((4, n), np.inf)
+    times[T_REF, :] = 0.0
+    targets = np.zeros((4, n), dtype=np.int64)
+    return traj, t_pair, times, targets
 
 
 @njit(cache=True, inline="always")
@@ -59,13 +62,10 @@ def _reach(ax, ay, bx, by, m, T):
 
 
 @njit(cache=True)
-def _refresh_ball(i, t_now, state, cand, table, params):
+def _refresh_ball(i, t_now, pos, motion, traj, t_pair, times, targets, lin, jaws, pockets, params):
     """Recompute every cached contact time that involves ball i (whose state
-    is current: ``t_ref[i] == t_now``). Other balls' trajectories are stored
-    relative to their own ``t_ref`` and shifted to ``t_now`` here."""
-    pos, vel, spin, motion, _ = state
-    traj, t_ref, t_trans, _, t_pair, t_cush, cush_kind, cush_idx, t_pocket, pocket_idx = cand
-    lin, jaws, pockets = table
+    is current: ``times[T_REF, i] == t_now``). Other balls' trajectories are stored
+    relative to their own ``T_REF`` time and shifted to ``t_now`` here."""
     n = pos.shape[0]
     R = params[P_R]
     mi = motion[i]
@@ -73,10 +73,10 @@ def _refresh_ball(i, t_now, state, cand, table, params):
         for k in range(n):
             if k != i:
                 t_pair[min(i, k), max(i, k)] = np.inf
-        t_cush[i] = np.inf
-        t_pocket[i] = np.inf
+        times[T_CUSH, i] = np.inf
+        times[T_POCKET, i] = np.inf
         return
-    Ti = t_trans[i] - t_now if translating(mi) else np.inf
+    Ti = times[T_TRANS, i] - t_now if translating(mi) else np.inf
     ax, ay, bx, by, cx, cy = traj[i, 0], traj[i, 1], traj[i, 2], traj[i, 3], traj[i, 4], traj[i, 5]
     for k in range(n):
         if k == i:
@@ -86,10 +86,10 @@ def _refresh_ball(i, t_now, state, cand, table, params):
         if mk == POCKETED or not (translating(mi) or translating(mk)):
             t_pair[lo, hi] = np.inf
             continue
-        Tk = t_trans[k] - t_now if translating(mk) else np.inf
+        Tk = times[T_TRANS, k] - t_now if translating(mk) else np.inf
         T = min(Ti, Tk)
-        # ball k's polynomial, re-based from t_ref[k] to t_now
-        d = t_now - t_ref[k]
+        # ball k's polynomial, re-based from its T_REF time to t_now
+        d = t_now - times[T_REF, k]
         kax, kay = traj[k, 0], traj[k, 1]
         kbx = traj[k, 2] + 2.0 * kax * d
         kby = traj[k, 3] + 2.0 * kay * d
@@ -105,8 +105,8 @@ def _refresh_ball(i, t_now, state, cand, table, params):
         else:
             dt = ball_ball_time(kax, kay, kbx, kby, kcx, kcy, ax, ay, bx, by, cx, cy, R, T)
         t_pair[lo, hi] = t_now + dt
-    t_cush[i] = np.inf
-    t_pocket[i] = np.inf
+    times[T_CUSH, i] = np.inf
+    times[T_POCKET, i] = np.inf
     if not translating(mi):
         return
     # Only the earliest cushion (and pocket) contact is kept, so each search
@@ -115,49 +115,45 @@ def _refresh_ball(i, t_now, state, cand, table, params):
     reach = _reach(ax, ay, bx, by, mi, Ti)
     found = False
     for s in range(lin.shape[0]):
-        seg = lin[s]
-        ln = np.sqrt(seg[4] * seg[4] + seg[5] * seg[5])
-        if abs(seg[4] * cx + seg[5] * cy + seg[6]) / ln - R > reach:
+        ln = np.sqrt(lin[s, 4] * lin[s, 4] + lin[s, 5] * lin[s, 5])
+        if abs(lin[s, 4] * cx + lin[s, 5] * cy + lin[s, 6]) / ln - R > reach:
             continue
-        dt = linear_cushion_time(ax, ay, bx, by, cx, cy, seg, R, best)
+        dt = linear_segment_time(ax, ay, bx, by, cx, cy, lin[s, 0], lin[s, 1], lin[s, 2], lin[s, 3], lin[s, 4],
+                                 lin[s, 5], lin[s, 6], lin[s, 7], R, best)
         if dt < best or (dt == best and not found):
             best = dt
             found = True
-            cush_kind[i] = EV_CUSHION
-            cush_idx[i] = s
+            targets[CUSH_KIND, i] = EV_CUSHION
+            targets[CUSH_IDX, i] = s
     for s in range(jaws.shape[0]):
-        jaw = jaws[s]
-        if np.sqrt((cx - jaw[0]) ** 2 + (cy - jaw[1]) ** 2) - R - jaw[2] > reach:
+        if np.sqrt((cx - jaws[s, 0]) ** 2 + (cy - jaws[s, 1]) ** 2) - R - jaws[s, 2] > reach:
             continue
-        dt = jaw_time(ax, ay, bx, by, cx, cy, jaw, R, best)
+        dt = circle_contact_time(ax, ay, bx, by, cx, cy, jaws[s, 0], jaws[s, 1], R + jaws[s, 2], best)
         if dt < best or (dt == best and not found):
             best = dt
             found = True
-            cush_kind[i] = EV_JAW
-            cush_idx[i] = s
-    t_cush[i] = t_now + best if found else np.inf
+            targets[CUSH_KIND, i] = EV_JAW
+            targets[CUSH_IDX, i] = s
+    times[T_CUSH, i] = t_now + best if found else np.inf
     best = Ti
     found = False
     for p in range(pockets.shape[0]):
-        pk = pockets[p]
-        if np.sqrt((cx - pk[0]) ** 2 + (cy - pk[1]) ** 2) - pk[2] > reach:
+        if np.sqrt((cx - pockets[p, 0]) ** 2 + (cy - pockets[p, 1]) ** 2) - pockets[p, 2] > reach:
             continue
-        dt = pocket_time(ax, ay, bx, by, cx, cy, pk, best)
+        dt = pocket_entry_time(ax, ay, bx, by, cx, cy, pockets[p, 0], pockets[p, 1], pockets[p, 2], best)
         if dt < best or (dt == best and not found):
             best = dt
             found = True
-            pocket_idx[i] = p
-    t_pocket[i] = t_now + best if found else np.inf
+            targets[POCKET_IDX, i] = p
+    times[T_POCKET, i] = t_now + best if found else np.inf
 
 
 @njit(cache=True)
-def _refresh_motion(i, t_now, state, cand, params):
+def _refresh_motion(i, t_now, pos, vel, spin, motion, traj, times, targets, params):
     """Ball i's trajectory polynomial and next transition, from its current state."""
-    pos, vel, spin, motion, _ = state
-    traj, _, t_trans, trans_to = cand[0], cand[1], cand[2], cand[3]
     dt, to = mo.next_transition(motion[i], vel, spin, i, params)
-    t_trans[i] = t_now + dt
-    trans_to[i] = to
+    times[T_TRANS, i] = t_now + dt
+    targets[TRANS_TO, i] = to
     a = mo.trajectory(pos, vel, spin, motion[i], i, params)
     for c in range(6):
         traj[i, c] = a[c]
@@ -166,43 +162,49 @@ def _refresh_motion(i, t_now, state, cand, params):
 @njit(cache=True)
 def fill(state, cand, table, params) -> None:
     """Every candidate from the state at t = 0."""
-    n = state[0].shape[0]
+    pos, vel, spin, motion, _ = state
+    traj, t_pair, times, targets = cand
+    lin, jaws, pockets = table
+    n = pos.shape[0]
     for i in range(n):
-        _refresh_motion(i, 0.0, state, cand, params)
+        _refresh_motion(i, 0.0, pos, vel, spin, motion, traj, times, targets, params)
     for i in range(n):
-        _refresh_ball(i, 0.0, state, cand, table, params)
+        _refresh_ball(i, 0.0, pos, motion, traj, t_pair, times, targets, lin, jaws, pockets, params)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def update(i: int, j: int, t_now: float, state, cand, table, params) -> None:
     """Candidates after an event that changed ball i (and ball j, or -1)."""
-    _refresh_motion(i, t_now, state, cand, params)
+    pos, vel, spin, motion, _ = state
+    traj, t_pair, times, targets = cand
+    lin, jaws, pockets = table
+    _refresh_motion(i, t_now, pos, vel, spin, motion, traj, times, targets, params)
     if j >= 0:
-        _refresh_motion(j, t_now, state, cand, params)
-    _refresh_ball(i, t_now, state, cand, table, params)
+        _refresh_motion(j, t_now, pos, vel, spin, motion, traj, times, targets, params)
+    _refresh_ball(i, t_now, pos, motion, traj, t_pair, times, targets, lin, jaws, pockets, params)
     if j >= 0:
-        _refresh_ball(j, t_now, state, cand, table, params)
+        _refresh_ball(j, t_now, pos, motion, traj, t_pair, times, targets, lin, jaws, pockets, params)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_event(cand):
     """(time, kind, ball, other) of the earliest candidate; time inf if none.
     other: the state after a transition, the other ball (the higher row), the
     cushion segment or jaw, or the pocket."""
-    _, _, t_trans, trans_to, t_pair, t_cush, cush_kind, cush_idx, t_pocket, pocket_idx = cand
-    n = t_trans.shape[0]
+    _, t_pair, times, targets = cand
+    n = times.shape[1]
     t_ev = np.inf
     kind = 0
     bi = -1
     bj = -1
     for i in range(n):
-        if t_trans[i] < t_ev:
-            t_ev = t_trans[i]
+        if times[T_TRANS, i] < t_ev:
+            t_ev = times[T_TRANS, i]
             kind = EV_TRANSITION
             bi = i
     for i in range(n):
-        if t_pocket[i] < t_ev:
-            t_ev = t_pocket[i]
+        if times[T_POCKET, i] < t_ev:
+            t_ev = times[T_POCKET, i]
             kind = EV_POCKET
             bi = i
     for i in range(n):
@@ -213,18 +215,18 @@ def next_event(cand):
                 bi = i
                 bj = k
     for i in range(n):
-        if t_cush[i] < t_ev:
-            t_ev = t_cush[i]
-            kind = cush_kind[i]
+        if times[T_CUSH, i] < t_ev:
+            t_ev = times[T_CUSH, i]
+            kind = targets[CUSH_KIND, i]
             bi = i
     if kind == EV_TRANSITION:
-        other = trans_to[bi]
+        other = targets[TRANS_TO, bi]
     elif kind == EV_POCKET:
-        other = pocket_idx[bi]
+        other = targets[POCKET_IDX, bi]
     elif kind == EV_BALL_BALL:
         other = bj
     elif kind == EV_CUSHION or kind == EV_JAW:
-        other = cush_idx[bi]
+        other = targets[CUSH_IDX, bi]
     else:
         other = -1
     return t_ev, kind, bi, other

@@ -66,15 +66,15 @@ def _snapshot(state, i, row):
     row[7] = motion[i]
 
 
-@njit(cache=True)
-def _advance(i: int, t: float, state, t_ref, params) -> None:
-    """Bring ball i from its stored time ``t_ref[i]`` to time t (closed form)."""
+@njit(cache=True, inline="always")
+def _advance(i: int, t: float, state, times, params) -> None:
+    """Bring ball i from the time its stored state refers to to time t (closed form)."""
     pos, vel, spin, motion, _ = state
-    mo.evolve(pos, vel, spin, motion[i], i, t - t_ref[i], params)
-    t_ref[i] = t
+    mo.evolve(pos, vel, spin, motion[i], i, t - times[candidates.T_REF, i], params)
+    times[candidates.T_REF, i] = t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _tally(kind: int, i: int, other: int, hit_ball: int, out) -> None:
     """Counters: events, cushion contacts, the first ball ``hit_ball`` touched."""
     stats, ball_cushion_hits = out
@@ -90,22 +90,19 @@ def _tally(kind: int, i: int, other: int, hit_ball: int, out) -> None:
 
 
 @njit(cache=True)
-def _log(t: float, kind: int, i: int, other: int, state, log, stats) -> None:
-    """Append the event and the post-event state of its ball(s) while the log
-    has room (its second state row is zero unless the event is ball-ball)."""
+def _log(ne: int, t: float, kind: int, i: int, other: int, state, log) -> None:
+    """Write event ``ne`` and the post-event state of its ball(s) into the log
+    (its second state row is zero unless the event is ball-ball)."""
     log_time, log_kind, log_ball, log_other, log_state = log
-    ne = stats[S_EVENTS]
-    if ne < log_time.shape[0]:
-        log_time[ne] = t
-        log_kind[ne] = kind
-        log_ball[ne] = i
-        log_other[ne] = other
-        _snapshot(state, i, log_state[ne, 0])
-        if kind == EV_BALL_BALL:
-            _snapshot(state, other, log_state[ne, 1])
-        else:
-            log_state[ne, 1, :] = 0.0
-        stats[S_LOGGED] = ne + 1
+    log_time[ne] = t
+    log_kind[ne] = kind
+    log_ball[ne] = i
+    log_other[ne] = other
+    _snapshot(state, i, log_state[ne, 0])
+    if kind == EV_BALL_BALL:
+        _snapshot(state, other, log_state[ne, 1])
+    else:
+        log_state[ne, 1, :] = 0.0
 
 
 @njit(cache=True)
@@ -129,6 +126,7 @@ def _run(state, table, params, codes, strike_ball, strike, hit_ball, limits, log
     n = state[0].shape[0]
     max_events, t_max = limits
     stats, ball_cushion_hits = out
+    cap = log[0].shape[0]
     stats[S_EVENTS] = 0
     stats[S_FIRST_HIT] = -1
     stats[S_CUSHION_HITS] = 0
@@ -139,7 +137,7 @@ def _run(state, table, params, codes, strike_ball, strike, hit_ball, limits, log
 
     _strike(state, strike_ball, strike, codes, params)
     cand = candidates.new(n)
-    t_ref = cand[1]
+    times = cand[2]
     candidates.fill(state, cand, table, params)
 
     t_now = 0.0
@@ -151,19 +149,22 @@ def _run(state, table, params, codes, strike_ball, strike, hit_ball, limits, log
             stats[S_TRUNCATED] = 1
             t_end = t_max if t_ev > t_max else t_now
             for i in range(n):
-                _advance(i, t_end, state, t_ref, params)
+                _advance(i, t_end, state, times, params)
             return t_end
         # Balls move on closed-form trajectories: only the ones this event
         # involves need their state brought up to its time.
         t_now = t_ev
         bj = other if kind == EV_BALL_BALL else -1
-        _advance(bi, t_now, state, t_ref, params)
+        _advance(bi, t_now, state, times, params)
         if bj >= 0:
-            _advance(bj, t_now, state, t_ref, params)
+            _advance(bj, t_now, state, times, params)
         core.resolve_event(kind, bi, other, state, table, codes, params)
         _tally(kind, bi, other, hit_ball, out)
-        _log(t_now, kind, bi, other, state, log, stats)
-        stats[S_EVENTS] += 1
+        ne = stats[S_EVENTS]
+        if ne < cap:  # (a call passing arrays costs reference counting: only when logging)
+            _log(ne, t_now, kind, bi, other, state, log)
+            stats[S_LOGGED] = ne + 1
+        stats[S_EVENTS] = ne + 1
         candidates.update(bi, bj, t_now, state, cand, table, params)
     return t_now
 
@@ -194,14 +195,19 @@ def _struck(state, strike_ball, strike, codes, params) -> None:
 
 COMPILING_MESSAGE = "cuelearn: compiling the simulator once (about 20 s)..."
 _announced = False
+_looked_at: set = set()  # kernels already checked in this process
 
 
 def _announce_compile(kernel) -> None:
     """One line on stderr before the first compilation of ``kernel`` when its
     on-disk cache is cold (a first run after installing, or after the physics
-    sources changed): otherwise the first call would sit silent for ~20 s."""
+    sources changed): otherwise the first call would sit silent for ~20 s.
+    Looks once per kernel and process (``kernel.signatures`` is not free)."""
     global _announced
-    if _announced or kernel.signatures:
+    if _announced or id(kernel) in _looked_at:
+        return
+    _looked_at.add(id(kernel))
+    if kernel.signatures:
         return
     try:
         cold = not os.path.exists(kernel._cache._cache_file._index_path)
@@ -210,7 +216,6 @@ def _announce_compile(kernel) -> None:
     if cold:
         _announced = True
         print(COMPILING_MESSAGE, file=sys.stderr, flush=True)
-
 
 
 @dataclass(frozen=True)

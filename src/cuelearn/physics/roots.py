@@ -68,20 +68,23 @@ def _bracketed_root(
     return t
 
 
+# The roots found are returned as (count, r0, r1[, r2]) tuples, not written
+# into scratch arrays: an array allocated per call, and the reference counting
+# of arrays passed between calls, were a fifth of the event loop's time.
+
+
 @njit(cache=True)
-def _quadratic_sign_changes(a: float, b: float, c: float, T: float, out: np.ndarray) -> int:
-    """Real roots of a t^2 + b t + c strictly inside (0, T), sorted; returns count."""
-    n = 0
+def _quadratic_sign_changes(a: float, b: float, c: float, T: float):
+    """Real roots of a t^2 + b t + c strictly inside (0, T), sorted: (count, r0, r1)."""
     if a == 0.0:
         if b != 0.0:
             r = -c / b
             if 0.0 < r < T:
-                out[0] = r
-                n = 1
-        return n
+                return 1, r, 0.0
+        return 0, 0.0, 0.0
     disc = b * b - 4.0 * a * c
     if disc <= 0.0:
-        return 0  # a double root is a touch, not a crossing
+        return 0, 0.0, 0.0  # a double root is a touch, not a crossing
     sq = math.sqrt(disc)
     # Numerically stable pair (no cancellation between -b and sq).
     q = -0.5 * (b + sq) if b >= 0.0 else -0.5 * (b - sq)
@@ -89,39 +92,56 @@ def _quadratic_sign_changes(a: float, b: float, c: float, T: float, out: np.ndar
     r2 = c / q if q != 0.0 else r1
     if r1 > r2:
         r1, r2 = r2, r1
+    n = 0
+    o0 = 0.0
+    o1 = 0.0
     if 0.0 < r1 < T:
-        out[n] = r1
-        n += 1
+        o0 = r1
+        n = 1
     if 0.0 < r2 < T and r2 != r1:
-        out[n] = r2
+        if n == 0:
+            o0 = r2
+        else:
+            o1 = r2
         n += 1
-    return n
+    return n, o0, o1
 
 
 @njit(cache=True)
-def _cubic_critical_split(c3: float, c2: float, c1: float, c0: float, T: float, out: np.ndarray) -> int:
-    """Sign-change roots in (0, T) of the cubic c3 t^3 + c2 t^2 + c1 t + c0, sorted."""
+def _cubic_critical_split(c3: float, c2: float, c1: float, c0: float, T: float):
+    """Sign-change roots in (0, T) of the cubic c3 t^3 + c2 t^2 + c1 t + c0, sorted:
+    (count, r0, r1, r2)."""
     if c3 == 0.0:
-        return _quadratic_sign_changes(c2, c1, c0, T, out)
-    crit = np.empty(2)
-    nc = _quadratic_sign_changes(3.0 * c3, 2.0 * c2, c1, T, crit)
+        n, q0, q1 = _quadratic_sign_changes(c2, c1, c0, T)
+        return n, q0, q1, 0.0
+    nc, k0, k1 = _quadratic_sign_changes(3.0 * c3, 2.0 * c2, c1, T)
     n = 0
+    o0 = 0.0
+    o1 = 0.0
+    o2 = 0.0
+    last = 0.0
     lo = 0.0
     f_lo = c0
     for k in range(nc + 1):
-        hi = crit[k] if k < nc else T
+        hi = (k0 if k == 0 else k1) if k < nc else T
         f_hi = poly4(0.0, c3, c2, c1, c0, hi)
         if (f_lo > 0.0 and f_hi <= 0.0) or (f_lo < 0.0 and f_hi >= 0.0):
             if f_lo > 0.0:
                 r = _bracketed_root(0.0, c3, c2, c1, c0, lo, hi, f_lo)
             else:
                 r = _bracketed_root(0.0, -c3, -c2, -c1, -c0, lo, hi, -f_lo)
-            if 0.0 < r < T and (n == 0 or r > out[n - 1]):
-                out[n] = r
+            if 0.0 < r < T and (n == 0 or r > last):
+                if n == 0:
+                    o0 = r
+                elif n == 1:
+                    o1 = r
+                else:
+                    o2 = r
+                last = r
                 n += 1
         lo = hi
         f_lo = f_hi
-    return n
+    return n, o0, o1, o2
 
 
 @njit(cache=True)
@@ -138,12 +158,11 @@ def first_descending_root(c4: float, c3: float, c2: float, c1: float, c0: float,
         return INF
     if T == INF:
         T = 1.0e4
-    crit = np.empty(3)
-    nc = _cubic_critical_split(4.0 * c4, 3.0 * c3, 2.0 * c2, c1, T, crit)
+    nc, k0, k1, k2 = _cubic_critical_split(4.0 * c4, 3.0 * c3, 2.0 * c2, c1, T)
     lo = 0.0
     f_lo = c0
     for k in range(nc + 1):
-        hi = crit[k] if k < nc else T
+        hi = (k0 if k == 0 else (k1 if k == 1 else k2)) if k < nc else T
         f_hi = poly4(c4, c3, c2, c1, c0, hi)
         if f_lo > 0.0 and f_hi <= 0.0:
             return _bracketed_root(c4, c3, c2, c1, c0, lo, hi, f_lo)

@@ -54,10 +54,18 @@ def _linear_side(ax, ay, bx, by, cx, cy, p1x, p1y, p2x, p2y, lx, ly, l0, side, R
 
 
 @njit(cache=True)
-def linear_cushion_time(ax, ay, bx, by, cx, cy, seg: np.ndarray, R: float, T: float) -> float:
-    """Time offset (s) until the ball meets straight segment ``seg`` =
+def linear_cushion_time(ax, ay, bx, by, cx, cy, lin: np.ndarray, s: int, R: float, T: float) -> float:
+    """Time offset (s) until the ball meets straight segment ``lin[s]`` =
     (p1x, p1y, p2x, p2y, lx, ly, l0, direction) within (0, T], else inf."""
-    p1x, p1y, p2x, p2y, lx, ly, l0, direction = seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], seg[6], seg[7]
+    return linear_segment_time(ax, ay, bx, by, cx, cy, lin[s, 0], lin[s, 1], lin[s, 2], lin[s, 3], lin[s, 4],
+                               lin[s, 5], lin[s, 6], lin[s, 7], R, T)
+
+
+@njit(cache=True)
+def linear_segment_time(ax, ay, bx, by, cx, cy, p1x, p1y, p2x, p2y, lx, ly, l0, direction, R, T) -> float:
+    """``linear_cushion_time`` with the segment given as scalars (what the
+    event loop calls: an array argument costs two atomic reference-count
+    updates per call, which in this hot loop was a third of the time)."""
     t = np.inf
     if direction == 1.0 or direction == 2.0:
         t = _linear_side(ax, ay, bx, by, cx, cy, p1x, p1y, p2x, p2y, lx, ly, l0, 1.0, R, T)
@@ -88,6 +96,7 @@ def circle_contact_time(ax, ay, bx, by, cx, cy, ox: float, oy: float, radius: fl
 
 
 @njit(cache=True)
-def jaw_time(ax, ay, bx, by, cx, cy, jaw: np.ndarray, R: float, T: float) -> float:
-    """Time offset (s) until the ball meets rounded cushion ``jaw`` = (cx, cy, rho)."""
-    return circle_contact_time(ax, ay, bx, by, cx, cy, jaw[0], jaw[1], R + jaw[2], T)
+def jaw_time(ax, ay, bx, by, cx, cy, jaws: np.ndarray, s: int, R: float, T: float) -> float:
+    """Time offset (s) until the ball meets rounded cushion ``jaws[s]`` = (cx, cy, rho)
+    (the event loop calls ``circle_contact_time`` with radius R + rho itself)."""
+    return circle_contact_time(ax, ay, bx, by, cx, cy, jaws[s, 0], jaws[s, 1], R + jaws[s, 2], T)

@@ -11,11 +11,17 @@ from .ball_cushion import circle_contact_time
 
 
 @njit(cache=True)
-def pocket_time(ax, ay, bx, by, cx, cy, pocket: np.ndarray, T: float) -> float:
-    """Time offset (s) until the centre enters ``pocket`` = (cx, cy, radius, depth)
-    within (0, T]; 0 if it is already inside; else inf."""
-    dx = cx - pocket[0]
-    dy = cy - pocket[1]
-    if dx * dx + dy * dy <= pocket[2] * pocket[2]:
+def pocket_time(ax, ay, bx, by, cx, cy, pockets: np.ndarray, p: int, T: float) -> float:
+    """Time offset (s) until the centre enters ``pockets[p]`` = (cx, cy, radius,
+    depth) within (0, T]; 0 if it is already inside; else inf."""
+    return pocket_entry_time(ax, ay, bx, by, cx, cy, pockets[p, 0], pockets[p, 1], pockets[p, 2], T)
+
+
+@njit(cache=True)
+def pocket_entry_time(ax, ay, bx, by, cx, cy, px: float, py: float, pr: float, T: float) -> float:
+    """``pocket_time`` with the pocket given as scalars (what the event loop calls)."""
+    dx = cx - px
+    dy = cy - py
+    if dx * dx + dy * dy <= pr * pr:
         return 0.0
-    return circle_contact_time(ax, ay, bx, by, cx, cy, pocket[0], pocket[1], pocket[2], T)
+    return circle_contact_time(ax, ay, bx, by, cx, cy, px, py, pr, T)

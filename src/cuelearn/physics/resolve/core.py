@@ -55,7 +55,7 @@ def cushion(state, i: int, kind: int, s: int, table, codes, params) -> None:
     R = params[P_R]
     moving = translating(motion[i])
     if kind == EV_CUSHION:
-        kiss.kiss_line(pos, vel, i, lin[s], R, moving)
+        kiss.kiss_line(pos, vel, i, lin, s, R, moving)
         ln = np.sqrt(lin[s, 4] ** 2 + lin[s, 5] ** 2)
         nx, ny = lin[s, 4] / ln, lin[s, 5] / ln
     else:
@@ -67,7 +67,7 @@ def cushion(state, i: int, kind: int, s: int, table, codes, params) -> None:
     motion[i] = SLIDING
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def resolve_event(kind: int, i: int, other: int, state, table, codes, params) -> None:
     """Resolve the event ``(kind, i, other)`` found by ``candidates.next_event``
     (other: the state after a transition, the other ball, the cushion segment

@@ -68,9 +68,9 @@ def kiss_balls(pos, vel, i: int, j: int, R: float, i_moving: bool, j_moving: boo
 
 
 @njit(cache=True)
-def kiss_line(pos, vel, i: int, seg: np.ndarray, R: float, moving: bool) -> None:
-    """Put ball i at R + MIN_DIST from straight cushion segment ``seg``."""
-    p1x, p1y, p2x, p2y, lx, ly = seg[0], seg[1], seg[2], seg[3], seg[4], seg[5]
+def kiss_line(pos, vel, i: int, lin: np.ndarray, s: int, R: float, moving: bool) -> None:
+    """Put ball i at R + MIN_DIST from straight cushion segment ``lin[s]``."""
+    p1x, p1y, p2x, p2y, lx, ly = lin[s, 0], lin[s, 1], lin[s, 2], lin[s, 3], lin[s, 4], lin[s, 5]
     ln = math.sqrt(lx * lx + ly * ly)
     nx, ny = lx / ln, ly / ln
     x, y = pos[i, 0], pos[i, 1]

@@ -3,12 +3,12 @@
 Every model of a kind is an ``@njit`` function with that kind's signature
 (``Registry.signature``); it changes the state arrays in place. A registry
 numbers its models in order (the integer code the compiled engine receives)
-and builds ``dispatch(code, *args)``, one compiled function that calls the
-model with that code. Numba's first-class function values would make every
-call indirect; the dispatcher is a chain of ``if code == k`` tests over
-functions known at compile time, so the engine calls a model directly (and
-is cached on disk like the rest: ``_cache.py`` drops that cache when any
-physics source changes, this registry included).
+and builds ``dispatch(code, <signature>)``, one compiled function that calls
+the model with that code. Numba's first-class function values would make
+every call indirect; the dispatcher is a chain of ``if code == k`` tests over
+functions known at compile time, inlined into its caller, so the engine calls
+a model directly (and is cached on disk like the rest: ``_cache.py`` drops
+that cache when any physics source changes, this registry included).
 """
 
 from __future__ import annotations
@@ -16,23 +16,21 @@ from __future__ import annotations
 from numba import njit
 
 
-def _chain(funcs, first: int):
+def _chain(funcs, first: int, args: str):
+    """``dispatch(code, <args>)``: calls ``funcs[code - first]``. Written out
+    with the kind's own argument names (not ``*args``) so that numba can
+    inline it into the caller: every uninlined call that passes arrays costs
+    atomic reference-count updates."""
     head = funcs[0]
     if len(funcs) == 1:
-        @njit
-        def dispatch(code, *args):
-            head(*args)
-        return dispatch
-    rest = _chain(funcs[1:], first + 1)
-    k = first
-
-    @njit
-    def dispatch(code, *args):
-        if code == k:
-            head(*args)
-        else:
-            rest(code, *args)
-    return dispatch
+        src = f"def dispatch(code, {args}):\n    head({args})\n"
+        scope = {"head": head}
+    else:
+        src = (f"def dispatch(code, {args}):\n    if code == {first}:\n        head({args})\n"
+               f"    else:\n        rest(code, {args})\n")
+        scope = {"head": head, "rest": _chain(funcs[1:], first + 1, args)}
+    exec(compile(src, f"<{head.__name__} dispatch>", "exec"), scope)
+    return njit(inline="always")(scope["dispatch"])
 
 
 class Registry:
@@ -48,7 +46,7 @@ class Registry:
         self.models = dict(models)
         self.codes = {name: k for k, name in enumerate(self.models)}
         self.default = default
-        self.dispatch = _chain(tuple(self.models.values()), 0)
+        self.dispatch = _chain(tuple(self.models.values()), 0, signature.strip("()"))
 
     def code(self, name: str) -> int:
         """The integer code of model ``name``; ValueError if it is not registered."""
