@@ -49,12 +49,14 @@ def time_cuelearn(scenarios: list[dict]) -> dict:
     reqs = [parse_request(s) for s in scenarios]
     simulate(reqs[0].table, reqs[0].state, reqs[0].strike, models=reqs[0].models, record=False)  # compile/load
     ms, events = [], []
+    c0 = time.process_time()
     for r in reqs:
         t0 = time.perf_counter()
         res = simulate(r.table, r.state, r.strike, models=r.models, record=False, validate=False)
         ms.append((time.perf_counter() - t0) * 1e3)
         events.append(res.n_events)
-    return {"ms": np.array(ms), "events": np.array(events)}
+    cpu = time.process_time() - c0
+    return {"ms": np.array(ms), "events": np.array(events), "cpu_s": cpu}
 
 
 def time_pooltool(scenarios_path: Path, python: str | None) -> tuple[dict, str]:
@@ -138,9 +140,11 @@ def _row(name: str, ms: np.ndarray, events: np.ndarray) -> str:
 def _worker(batch_repeat: int) -> None:
     """One round of cuelearn timings with the cuelearn on sys.path, as JSON."""
     rack, small = _load(RACK), _load(SMALL)
-    r, s = time_cuelearn(rack), time_cuelearn(small)
+    r = time_cuelearn(rack)
+    cpu = r["cpu_s"]  # this process's CPU time over the shots: what other jobs on the machine disturb least
+    s = time_cuelearn(small)
     b = batch_throughput(rack, batch_repeat)
-    print(json.dumps({"rack_mean_ms": float(r["ms"].mean()), "rack_median_ms": float(np.median(r["ms"])),
+    print(json.dumps({"rack_cpu_s": cpu, "rack_mean_ms": float(r["ms"].mean()), "rack_median_ms": float(np.median(r["ms"])),
                       "rack_events": int(r["events"].sum()), "small_mean_ms": float(s["ms"].mean()),
                       "small_median_ms": float(np.median(s["ms"])), "small_events": int(s["events"].sum()),
                       "batch_shots_per_s": b["shots_per_s"], "threads": b["threads"]}))
@@ -149,23 +153,27 @@ def _worker(batch_repeat: int) -> None:
 def compare(sources: list[str], rounds: int, batch_repeat: int) -> int:
     trees = [str(ROOT / "src")] + [str(Path(p).resolve()) for p in sources]
     runs: dict[str, list[dict]] = {t: [] for t in trees}
+    # the same threading for every tree (cuelearn sets a default only where the user has not)
+    wait = os.environ.get("OMP_WAIT_POLICY", "passive")
+    base_env = {**os.environ, "OMP_WAIT_POLICY": wait}
     for t in trees:  # compile (or load the cache of) each tree first, untimed
         subprocess.run([sys.executable, __file__, "--worker", "--batch-repeat", "1"], check=True,
-                       env={**os.environ, "PYTHONPATH": t}, capture_output=True)
+                       env={**base_env, "PYTHONPATH": t}, capture_output=True)
     for _ in range(rounds):
         for t in trees:
             out = subprocess.run([sys.executable, __file__, "--worker", "--batch-repeat", str(batch_repeat)],
-                                 check=True, env={**os.environ, "PYTHONPATH": t}, capture_output=True, text=True)
+                                 check=True, env={**base_env, "PYTHONPATH": t}, capture_output=True, text=True)
             runs[t].append(json.loads(out.stdout.strip().splitlines()[-1]))
-    print(f"Median of {rounds} interleaved rounds (each tree in its own process; load average at the end "
-          f"{os.getloadavg()[0]:.1f}):\n")
-    print("| source tree | racked mean ms | racked median ms | 2-4 balls mean ms | 2-4 balls median ms | "
-          "batch shots/s | events (racked, small) |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"Median of {rounds} interleaved rounds (each tree in its own process, OMP_WAIT_POLICY={wait}; "
+          f"load average at the end {os.getloadavg()[0]:.1f}):\n")
+    print("| source tree | racked mean ms | racked median ms | racked CPU ms, 200 shots | 2-4 balls mean ms | "
+          "2-4 balls median ms | batch shots/s | events (racked, small) |")
+    print("|---|---|---|---|---|---|---|---|")
     for t in trees:
         rs = runs[t]
         med = {k: float(np.median([r[k] for r in rs])) for k in rs[0]}
-        print(f"| {t} | {med['rack_mean_ms']:.3f} | {med['rack_median_ms']:.3f} | {med['small_mean_ms']:.3f} | "
+        print(f"| {t} | {med['rack_mean_ms']:.3f} | {med['rack_median_ms']:.3f} | {med['rack_cpu_s'] * 1e3:.1f} | "
+              f"{med['small_mean_ms']:.3f} | "
               f"{med['small_median_ms']:.3f} | {med['batch_shots_per_s']:,.0f} | "
               f"{rs[0]['rack_events']}, {rs[0]['small_events']} |")
     return 0
