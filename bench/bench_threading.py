@@ -7,13 +7,15 @@ Each configuration runs in its own process (the layer and the wait policy are
 fixed when numba's threads start) with 2 threads, on two workloads from the
 racked table of ``bench/data/racked_200.jsonl``:
 
-* small calls: 32 tables per ``simulate_batch`` call, call after call (what the
-  vector env does every step; the threads wait between calls);
+* env-like calls: 32 tables per ``simulate_batch`` call, each followed by
+  0.5 ms of Python work on the calling thread (what the vector env does every
+  step: decode, score, encode; numba's threads wait in between);
 * one big call: 2,000 tables at once.
 
 "contended" runs one CPU-bound process (a Python busy loop) beside it. Each
-figure is the median over ``--rounds`` interleaved rounds, in shots per
-second. Configurations: numba's default (``NUMBA_THREADING_LAYER=default``
+figure is the best of ``--rounds`` interleaved rounds, in shots per second:
+on a machine other people also use, the best round is the one least
+disturbed by them (the median is printed too). Configurations: numba's default (``NUMBA_THREADING_LAYER=default``
 and no ``OMP_WAIT_POLICY``, what a user got before cuelearn chose a default),
 ``omp`` with ``OMP_WAIT_POLICY`` active / passive, ``workqueue``, ``tbb``
 when it is installed, and cuelearn's default (no variable set). Prints a
@@ -52,10 +54,17 @@ small = [stack(reqs[k:k + 32]) for k in range(0, 192, 32)]
 big = stack((reqs * 10)[:2000])
 simulate_batch("pool-7ft", *small[0], 0, validate=False)  # load the kernels, start the threads
 out = {"layer": numba.threading_layer(), "threads": numba.get_num_threads()}
+def python_work(seconds=0.0005):
+    t = time.perf_counter() + seconds
+    x = 0
+    while time.perf_counter() < t:
+        x += 1
+    return x
 shots, t0 = 0, time.perf_counter()
 while time.perf_counter() - t0 < seconds:
     for st, sk in small:
         simulate_batch("pool-7ft", st, sk, 0, validate=False)
+        python_work()
         shots += len(sk)
 out["small"] = shots / (time.perf_counter() - t0)
 shots, t0 = 0, time.perf_counter()
@@ -117,20 +126,19 @@ def main() -> int:
                 if busy is not None:
                     busy.kill()
                     busy.wait()
-    print(f"{os.cpu_count()} cores, 2 threads, median of {args.rounds} rounds; load average at the end "
+    print(f"{os.cpu_count()} cores, 2 threads, best (median) of {args.rounds} rounds; load average at the end "
           f"{os.getloadavg()[0]:.1f}. Shots per second:\n")
-    print("| configuration (layer in use) | small calls, idle | small calls, contended | one big call, idle | "
-          "one big call, contended | worst / best idle |")
+    print("| configuration (layer in use) | env-like calls, idle | env-like calls, contended | one big call, idle | "
+          "one big call, contended | worst case / best idle |")
     print("|---|---|---|---|---|---|")
-    best_small = max(np.median([r["small"] for r in results[(c, "idle")]]) for c in configs)
-    best_big = max(np.median([r["big"] for r in results[(c, "idle")]]) for c in configs)
+    stat = {(c, w, load): (max(r[w] for r in results[(c, load)]), float(np.median([r[w] for r in results[(c, load)]])))
+            for c in configs for w in ("small", "big") for load in ("idle", "contended")}
+    top = {w: max(stat[(c, w, "idle")][0] for c in configs) for w in ("small", "big")}
     for c in configs:
-        med = {(w, load): float(np.median([r[w] for r in results[(c, load)]]))
-               for w in ("small", "big") for load in ("idle", "contended")}
-        worst = min(med[("small", "contended")] / best_small, med[("big", "contended")] / best_big,
-                    med[("small", "idle")] / best_small, med[("big", "idle")] / best_big)
-        print(f"| {c} ({layers[c]}) | {med[('small', 'idle')]:,.0f} | {med[('small', 'contended')]:,.0f} | "
-              f"{med[('big', 'idle')]:,.0f} | {med[('big', 'contended')]:,.0f} | {worst:.2f} |")
+        worst = min(stat[(c, w, load)][0] / top[w] for w in ("small", "big") for load in ("idle", "contended"))
+        cells = " | ".join(f"{stat[(c, w, load)][0]:,.0f} ({stat[(c, w, load)][1]:,.0f})"
+                           for w in ("small", "big") for load in ("idle", "contended"))
+        print(f"| {c} ({layers[c]}) | {cells} | {worst:.2f} |")
     return 0
 
 

@@ -155,3 +155,43 @@ def test_mp4(tmp_path):
 def test_unknown_animation_format(tmp_path):
     with pytest.raises(ValueError, match="gif or .mp4"):
         save_animation([np.zeros((4, 8, 3), np.uint8)], tmp_path / "x.avi")
+
+
+def _whole_background(table, W, H, s, u0, v0, ss):
+    """The background drawn the plain way: every sample of the whole picture
+    at once (what the strip drawing replaced; ~140 bytes a pixel)."""
+    from cuelearn.render.topview import _CLASSES, _mouth_polygons, _points_in_polygon
+
+    off = (np.arange(ss) + 0.5) / ss
+    cols = (np.arange(W)[:, None] + off[None, :]).ravel()
+    rows = (np.arange(H)[:, None] + off[None, :]).ravel()
+    x, y = np.broadcast_arrays((rows[:, None] - v0) / s, (cols[None, :] - u0) / s)
+    w, l = table.width, table.length
+    cw = float(table.specs.get("cushion_width", 0.05))
+    label = np.zeros(x.shape, dtype=np.uint8)
+    band = (x >= -cw) & (x <= w + cw) & (y >= -cw) & (y <= l + cw)
+    label[band] = 1
+    in_rect = (x >= 0) & (x <= w) & (y >= 0) & (y <= l)
+    cloth = in_rect.copy()
+    for poly in _mouth_polygons(table):
+        cloth |= _points_in_polygon(x, y, poly)
+    label[cloth] = 2
+    band &= ~in_rect
+    for cx, cy, r in table.circular:
+        label[band & ((x - cx) ** 2 + (y - cy) ** 2 <= r * r)] = 1
+    for cx, cy, r, _d in table.pockets:
+        label[(x - cx) ** 2 + (y - cy) ** 2 <= r * r] = 3
+    lut = np.array([PALETTE[c] for c in _CLASSES], dtype=np.float64)
+    return np.rint(lut[label].reshape(H, ss, W, ss, 3).mean(axis=(1, 3))).astype(np.uint8)
+
+
+@pytest.mark.parametrize("table, width, antialias", [("pool-7ft", 333, True), ("snooker-12ft", 200, True),
+                                                     ("pool-9ft", 256, False), ("pool-7ft", 16, True)])
+def test_background_drawn_in_strips_equals_the_whole_picture_drawn_at_once(monkeypatch, table, width, antialias):
+    from cuelearn.render import topview
+
+    monkeypatch.setattr(topview, "_STRIP_SAMPLES", 5000)  # many strips, some one row high
+    v = TopView(table, width, antialias=antialias)
+    got = topview._draw_background(v.table, v.width, v.height, v.scale, v.u0, v.v0, 3 if antialias else 1)
+    want = _whole_background(v.table, v.width, v.height, v.scale, v.u0, v.v0, 3 if antialias else 1)
+    np.testing.assert_array_equal(got, want)
