@@ -161,5 +161,5 @@ def test_leaf_keys_flags_and_text_values():
     with pytest.raises(ConfigError, match="expected an integer"):
         parse_text(int, "1.5")
     assert to_dict(from_dict(NetworkPlayerConfig, to_dict(NetworkPlayerConfig()))) == to_dict(NetworkPlayerConfig())
-    assert set(PRESETS) == {"paper", "cuelearn"}
+    assert set(PRESETS) == {"paper", "cuelearn", "taught"}
     assert math.isfinite(TrainConfig().player.max_speed)

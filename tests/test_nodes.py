@@ -616,11 +616,14 @@ def test_floods_wildcards_and_huge_numbers_are_refused_and_the_node_keeps_servin
             for t in ("fa", "fb"):
                 wait_table(s, t)
             seq_fb = TableClient(s, "fb", timeout=10).reset()["seq"]
-            replies = async_shots(s, "fa", [{"power": 0.01, "angle": 1.0}] * 3000, timeout=120)
+            flood = 6000
+            replies = async_shots(s, "fa", [{"power": 1.0, "angle": 1.0}] * flood, timeout=180)
             refused = [json.loads(p)["error"] for kind, p in replies if kind == "err"]
             played = [p for kind, p in replies if kind == "ok"]
-            assert played and len(refused) + len(played) == 3000
-            assert refused and all(f"{MAX_PENDING} requests waiting" in e for e in refused)
+            assert played and len(refused) + len(played) == flood
+            # the flood outran the table: more were refused than the log writes out
+            assert len(refused) > 2 * REJECT_LOG_BURST, len(refused)
+            assert all(f"{MAX_PENDING} requests waiting" in e for e in refused)
             # wildcards: every table it reaches answers with an error; nothing changes
             for key in ("cuelearn/*/reset", "cuelearn/**", "**"):
                 got = list(s.get(key, payload=json.dumps({"power": 0.5, "angle": 1.0}).encode(), timeout=10))

@@ -90,6 +90,8 @@ class ReinforcementSection:
     replay_batch: int = option(1, "samples per replay step", lo=1, hi=4096)
     symmetry: bool = option(False, "learn every target with its three mirror images through the table's "
                                    "centre lines")
+    white_fails: bool = option(False, "a shot that pots the white is a failure whatever else it potted (the "
+                                      "paper scores a red and the white together +2: a positive target)")
 
     def __post_init__(self) -> None:
         validate(self)

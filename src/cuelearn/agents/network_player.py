@@ -24,11 +24,13 @@ and the shots trained, so a weights file alone rebuilds the player.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..configs import from_dict, to_dict
+from ..game import WHITE_POTTED
 from ..encodings import action_size, decode_actions, encode_shots, observation_size
 from .config import NetworkConfig, NetworkPlayerConfig
 from .exploration import Exploration
@@ -171,6 +173,10 @@ class NetworkPlayer(Player):
 
     def observe(self, t: Transition) -> list[Update] | None:
         rewards = np.asarray(t.rewards, dtype=np.float64)
+        if self.config.reinforcement.white_fails and t.white_potted is not None:
+            # a shot that potted the white counts as the game's white-potted failure, whatever else it potted
+            rewards = np.where(np.asarray(t.white_potted, dtype=bool), np.minimum(rewards, WHITE_POTTED), rewards)
+            t = replace(t, rewards=rewards)
         if self.learning:
             out = self.learn_rows(t)
             for upd, r in zip(out, rewards.tolist()):

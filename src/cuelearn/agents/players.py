@@ -45,13 +45,15 @@ __all__ = ["Player", "Transition", "Update", "RandomPlayer", "ExpertPlayer"]
 class Transition:
     """What B shots did: the observations they were played from, their
     actions, rewards (turn scores), the balls before them (when the player
-    needs balls) and the table slots (default 0..B-1)."""
+    needs balls), the table slots (default 0..B-1) and, where known, whether
+    each shot potted the white."""
 
     obs: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
     balls: Sequence[Balls] | None = None
     tables: np.ndarray | None = None
+    white_potted: np.ndarray | None = None
 
 
 class Player:

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import SEED_MAX, seed
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shots", type=int, default=5000, help="training shots (default 5000)")
@@ -23,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--games", type=int, default=64, help="held-out evaluation games per player (default 64)")
     p.add_argument("--out", default="report", help="report folder (default report)")
     p.add_argument("--runs", default="runs/demo", help="training run folder (default runs/demo; replaced)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0, help=f"training and evaluation seed, 0 to {SEED_MAX:,} (default 0)")
     p.add_argument("--no-gif", action="store_true", help="skip the GIF")
     p.add_argument("--no-progress", action="store_true")
 

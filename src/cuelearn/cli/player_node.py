@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import SEED_MAX, seed
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from cuelearn.cli.sim_node import add_zenoh_arguments
@@ -29,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="table preset the sim nodes use (default: a network's own, else pool-7ft)")
     parser.add_argument("--layout", default=None, choices=("rack", "random"),
                         help="layout every game starts from (default: the sim node's)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the player's shot noise")
+    parser.add_argument("--seed", type=seed, default=None, help=f"seed of the player's shot noise, 0 to {SEED_MAX:,}")
     parser.add_argument("--timeout", type=float, default=30.0, metavar="S",
                         help="seconds without a reply before a sim node counts as gone (default 30)")
     parser.add_argument("--out", default=None, metavar="DIR",

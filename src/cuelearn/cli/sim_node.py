@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import SEED_MAX, seed
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--table-id", required=True, metavar="T1[,T2,...]",
@@ -18,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="layout of a reset that names none (default rack)")
     parser.add_argument("--max-shots", type=int, default=300, metavar="N",
                         help="shots after which a game is over (default 300, the paper's game)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the tables' random layouts")
+    parser.add_argument("--seed", type=seed, default=None, help=f"seed of the tables' random layouts, 0 to {SEED_MAX:,}")
     parser.add_argument("--no-batch", action="store_true",
                         help="simulate each table's shot on its own instead of in one batch per round")
     parser.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))

@@ -122,7 +122,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
             actions = player.act(obs, balls, rngs)
             next_obs, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
             done = np.asarray(terms) | np.asarray(truncs)
-            player.observe(Transition(obs, actions, rewards, balls))
+            player.observe(Transition(obs, actions, rewards, balls, white_potted=info["white_potted"]))
             obs = next_obs
             reset_mask = np.zeros(n_tab, dtype=bool)
             new_seeds = [None] * n_tab

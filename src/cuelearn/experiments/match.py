@@ -277,7 +277,7 @@ def play_match(player_a: Player, player_b: Player, frames=64, seed: int = 0, *, 
             st = batch.step(live, power, angle)
             side_shots[live, st.player] += 1
             for p, js, obs, acts, balls in asked:  # each player sees what its shots did
-                p.observe(Transition(obs, acts, st.reward[js], balls, frame_of[live[js]]))
+                p.observe(Transition(obs, acts, st.reward[js], balls, frame_of[live[js]], st.white_potted[js]))
             done = live[st.over]
             if done.size:
                 new = []

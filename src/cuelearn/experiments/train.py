@@ -95,7 +95,7 @@ PRESETS: dict[str, dict] = {
     "paper": {},
     "taught": dict(network="candidates", method="negative-neutral", expert="planner", hidden=(64, 64),
                    activation="tanh", learning_rate=1e-3, replay_size=10000, replay_targets="all", replay_batch=32,
-                   confidence_step=0.05),
+                   confidence_step=0.05, white_fails=True),
     "cuelearn": dict(method="negative-neutral", activation="tanh", learning_rate=0.02, replay_size=20000,
                      replay_targets="expert", replay_batch=32, symmetry=True, expert_any_red=True,
                      arrive_speed=0.5, confidence_step=0.05),
@@ -271,7 +271,7 @@ class Trainer:
         balls = self.tables.balls() if player.needs_balls else None
         actions = player.act(obs, balls, self.rng)
         next_obs, rewards, terms, truncs, info = self.env.step(actions.astype(np.float32))
-        updates = player.observe(Transition(obs, actions, rewards, balls))
+        updates = player.observe(Transition(obs, actions, rewards, balls, white_potted=info["white_potted"]))
         done = np.asarray(terms) | np.asarray(truncs)
         self._log(rewards, info, updates, terms, done)
         if done.any():  # new games at once, so that every step is a real shot on every table

@@ -134,7 +134,8 @@ class PlayerBrain(Brain):
         obs, action, balls, slot, last = decision.context
         reward = float(reply["reward"])
         updates = self.player.observe(Transition(obs[None], action[None], np.array([reward]),
-                                                 None if balls is None else [balls], np.array([slot])))
+                                                 None if balls is None else [balls], np.array([slot]),
+                                                 np.array([bool(reply["white_potted"])])))
         if not self.learning:
             return
         if self.run is not None:

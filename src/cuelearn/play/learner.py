@@ -120,8 +120,9 @@ class LearnerStore:
         scoring shot, in the learner's action encoding) and save."""
         p = self.player
         confidence = p.exploration.confidence
+        white = None if outcome is None else np.array([bool(outcome.white_potted)])
         upd = p.observe(Transition(np.asarray(obs)[None], np.asarray(action)[None], np.array([float(reward)]),
-                                   None if balls is None else [balls], np.array([0])))[0]
+                                   None if balls is None else [balls], np.array([0]), white))[0]
         if by == "human":
             p.exploration.confidence = confidence
         self.counts[by] += 1

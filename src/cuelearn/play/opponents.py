@@ -124,7 +124,7 @@ class PlayerOpponent(Opponent):
     def after_ai_shot(self, game, obs, action, balls, shot, played) -> None:
         self.player.observe(Transition(np.asarray(obs)[None], np.asarray(action)[None],
                                        np.array([shot.outcome.reward]), None if balls is None else [balls],
-                                       np.array([0])))
+                                       np.array([0]), np.array([bool(shot.outcome.white_potted)])))
 
 
 class AdaptiveStore:
