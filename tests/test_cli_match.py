@@ -67,3 +67,22 @@ def test_ladder_json_and_a_second_run_continues(tmp_path, capsys):
     # other arguments in the same folder: refused, one sentence
     assert main(args[:-4] + ["--seed", "2", "--out", str(out)]) == 2
     assert "seed" in _err(capsys)
+
+
+def test_a_ladder_of_nearest_pairs_plays_only_those(tmp_path, capsys):
+    from cuelearn.experiments.ladder import schedule_pairs
+
+    assert schedule_pairs(4, "nearest:1") == [(0, 1), (1, 2), (2, 3)]
+    assert schedule_pairs(4, "nearest:2") == [(0, 1), (0, 2), (1, 2), (1, 3), (2, 3)]
+    assert len(schedule_pairs(5)) == 10
+    out = tmp_path / "lad"
+    assert main(["ladder", "random", "expert:rank=20", "expert:rank=2", "--frames-per-pair", "4", "--out", str(out),
+                 "--tables", "4", "--schedule", "nearest:1", "--json"]) == 0
+    ladder = json.loads(capsys.readouterr().out)
+    assert [(p["a"], p["b"]) for p in ladder["pairs"]] == [("random", "expert:rank=20"),
+                                                          ("expert:rank=20", "expert:rank=2")]
+    assert {p["spec"]: p["frames"] for p in ladder["players"]} == {"random": 4, "expert:rank=20": 8,
+                                                                 "expert:rank=2": 4}
+    assert main(["ladder", "random", "expert", "--out", str(tmp_path / "x"), "--schedule", "nearest:0"]) == 2
+    assert "schedule must be 'all' or 'nearest:K'" in _err(capsys)
+

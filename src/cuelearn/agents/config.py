@@ -60,6 +60,9 @@ class NetworkSection:
     center_inputs: bool = option(True, "feed 2x - 1 instead of the inputs x in [0, 1]")
     activation: str = option("sigmoid", "hidden-layer activation (the output layer is a sigmoid)",
                              choices=ACTIVATIONS)
+    lookahead: int = option(0, "candidate network: simulate its best-scored pots, this many, once each (the "
+                               "nominal shot) and play the first that pots its red and keeps the white", lo=0,
+                            hi=24)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -42,13 +42,14 @@ from ..configs import from_dict, to_dict
 from ..encodings import Balls, encode_shots
 from .config import NetworkPlayerConfig
 from .network_player import NetworkPlayer
+from .noise import SIGMA_PHI
 from .players import Transition
 from .reinforcement import Update, target_source
 
 __all__ = ["TaughtPlayer", "CandidateNet", "CandidateNetConfig", "CandidateFeatures", "TOP_K", "N_FEATURES"]
 
 TOP_K = 24                     # candidates scored per table (the most promising by the geometric estimate)
-N_FEATURES = 20
+N_FEATURES = 24
 MAX_DPHI = math.radians(3.0)   # rad, the largest correction of the ghost-ball angle
 _N_POCKETS = 6
 
@@ -65,10 +66,12 @@ class CandidateFeatures:
         self.planner = Planner(PlannerConfig(teacher=True, table=table, max_speed=max_speed))
         t = self.planner.model.table
         self.width, self.length = t.width, t.length
+        self.pockets = np.asarray(t.pockets[:, :2], dtype=np.float64)
 
     def __call__(self, balls: list[Balls]):
         """X (B, K, F) float32, mask (B, K) bool (a real candidate), phi (B, K)
-        ghost-ball cue angles (rad), red (B, K) and pocket (B, K) indices (-1: none)."""
+        ghost-ball cue angles (rad), red (B, K) and pocket (B, K) indices (-1: none),
+        and the tables as the planner holds them (for simulating candidates)."""
         from .planner import geometry as geo
 
         base = self.planner._base(balls)
@@ -109,7 +112,63 @@ class CandidateFeatures:
             x[:, 17] = pos[b, 1 + j, 1] / self.length
             x[:, 18] = 1.0 if n == 1 else 0.0
             x[:, 19] = np.arange(n) / TOP_K  # the geometric estimate's order
-        return X, mask, phi, red, pocket
+            x[:, 20:24] = self._scratch(pos[b, 0], f[:, geo.C_AIM], f[:, geo.C_PHI], pos[b, 1 + j])
+        return X, mask, phi, red, pocket, base
+
+    def first_safe(self, base, order, power, angle, red, max_speed: float, spread: float) -> np.ndarray:
+        """Of each table's candidates in ``order`` (B, L) (-1: none), the first
+        whose shot (``power``, ``angle`` (B, K)) pots its red and keeps the white
+        on the table when played as meant and ``spread`` rad to either side,
+        else the first that keeps the white in all three, else the first: its
+        index into the K candidates, (B,). One ``simulate_batch`` for all."""
+        from ..physics import POCKETED, simulate_batch
+
+        B, L = order.shape
+        tab, slot = np.nonzero(order >= 0)
+        c = order[tab, slot]
+        turn = np.array([0.0, spread, -spread])
+        n = tab.size
+        strikes = np.zeros((n, 3, 5))
+        strikes[:, :, 0] = (power[tab, c] * max_speed)[:, None]
+        strikes[:, :, 1] = np.degrees(angle[tab, c][:, None] + turn[None, :]) % 360.0
+        res = simulate_batch(self.planner.model.table, self.planner._states(base, np.repeat(tab, 3)),
+                             strikes.reshape(-1, 5), 0, validate=False)
+        motion = res.state.motion.reshape(n, 3, -1)
+        white_ok = (motion[:, :, 0] != POCKETED).all(axis=1)
+        red_in = motion[np.arange(n), 0, 1 + red[tab, c]] == POCKETED
+        rank = np.where(white_ok & red_in, 0, np.where(white_ok, 1, 2)) * L + slot  # best first, then the net's order
+        best = np.full(B, np.iinfo(np.int64).max)
+        np.minimum.at(best, tab, rank)
+        choice = order[:, 0].copy()
+        has = best < np.iinfo(np.int64).max
+        choice[has] = order[np.flatnonzero(has), best[has] % L]
+        return choice
+
+    def _scratch(self, white, aim, phi, red) -> np.ndarray:
+        """Where the white heads after the contact, against the pockets: for the
+        stun line (the tangent, perpendicular to the red's direction) and the
+        follow line (the red's direction), the best alignment (cosine) with a
+        pocket ahead and that pocket's distance (in table lengths). The white's
+        risk of a pocket, which the ghost ball alone does not show."""
+        from ..physics import BallParams
+
+        R = BallParams().R
+        e = np.stack([np.cos(aim), np.sin(aim)], axis=1)             # the red's direction
+        d = np.stack([np.cos(phi), np.sin(phi)], axis=1)             # the white's travel to the ghost ball
+        g = red - 2.0 * R * e                                        # the ghost ball
+        tan = d - np.sum(d * e, axis=1, keepdims=True) * e
+        norm = np.linalg.norm(tan, axis=1, keepdims=True)
+        tan = np.where(norm > 1e-9, tan / np.maximum(norm, 1e-12), e)
+        out = np.zeros((aim.shape[0], 4), dtype=np.float32)
+        for col, line in ((0, tan), (2, e)):
+            v = self.pockets[None, :, :] - g[:, None, :]              # (n, 6, 2)
+            dist = np.linalg.norm(v, axis=2)
+            cos = np.sum(v * line[:, None, :], axis=2) / np.maximum(dist, 1e-9)
+            k = np.argmax(cos, axis=1)
+            rows = np.arange(aim.shape[0])
+            out[:, col] = cos[rows, k]
+            out[:, col + 1] = dist[rows, k] / self.length
+        return out
 
 
 # ---------------------------------------------------------------- the network
@@ -267,7 +326,7 @@ class CandidateReinforcement:
     def targets(self, t: Transition):
         """Per row: (source, X, mask, target index, correction, power) or (None, ...) when nothing is learned."""
         rewards = np.asarray(t.rewards, dtype=np.float64)
-        X, mask, phi, red, pocket = self.features(list(t.balls))
+        X, mask, phi, red, pocket, _ = self.features(list(t.balls))
         sources = [target_source(self.method, float(r)) for r in rewards]
         want = [i for i, s in enumerate(sources) if s == "expert"]
         plan = None
@@ -397,13 +456,25 @@ class TaughtPlayer(NetworkPlayer):
         return net
 
     def mean_shots(self, obs, balls):
+        """The best-scored candidate (with ``lookahead``, when playing: the first of
+        the best few whose shot keeps the white on the table, simulated as meant
+        and a cue-angle noise either side): its ghost-ball angle + correction, its power."""
         if balls is None:
             raise ValueError("the taught player needs the ball positions of every table")
-        X, mask, phi, _, _ = self.features(list(balls))
+        X, mask, phi, red, _, base = self.features(list(balls))
         logits, dphi, power = self.learner.outputs(X, mask)
-        c = np.argmax(logits, axis=1)
+        angles = np.mod(phi + dphi, 2 * math.pi)
+        # the check is for play: learning, the network plays its own choice (what its targets correct)
+        look = 0 if self.learning else self.config.network.lookahead
+        if look > 0:  # the network's best few, checked by one nominal simulation each
+            order = np.argsort(-logits, axis=1, kind="stable")[:, :look]
+            order = np.where(np.take_along_axis(mask, order, axis=1), order, -1)
+            spread = max(self.rank, 0.5) * SIGMA_PHI  # the cue angle's noise at the player's rank (at least half a unit)
+            c = np.maximum(self.features.first_safe(base, order, power, angles, red, self.max_speed, spread), 0)
+        else:
+            c = np.argmax(logits, axis=1)
         rows = np.arange(len(balls))
-        angle = np.mod(phi[rows, c] + dphi[rows, c], 2 * math.pi)
+        angle = angles[rows, c]
         pw = power[rows, c].astype(np.float64)
         none = ~mask.any(axis=1)
         if none.any():  # no candidate at all: the paper's expert's shot

@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
     p.add_argument("--out", required=True, help="folder of the ladder's results, ladder.json and ladder.png")
     p.add_argument("--workers", type=int, default=1, help="processes playing pairs (default 1; same results)")
+    p.add_argument("--schedule", default="all",
+                   help="pairs that play: all (a round robin, default) or nearest:K (each spec against the K after "
+                        "it; list the specs weakest first)")
     p.add_argument("--tables", type=int, default=16, help="frames played side by side in a match (default 16)")
     p.add_argument("--max-shots", type=int, default=300, help="shots of both players that end a frame (default 300)")
     p.add_argument("--json", action="store_true", help="print ladder.json's object")
@@ -50,6 +53,7 @@ def run(args) -> int:
     try:
         ladder = run_ladder(args.players, args.out, frames_per_pair=args.frames_per_pair, seed=args.seed,
                             load=load_player, workers=args.workers, tables=args.tables, max_shots=args.max_shots,
+                            schedule=args.schedule,
                             progress=not (args.no_progress or args.json))
     except (ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0]) from None

@@ -57,7 +57,7 @@ from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
 from .elo import DEFAULT_PRIOR_DRAWS, N_BOOT, fit_elo
 from .match import MAX_SEED, play_match, summarise_frames
 
-__all__ = ["run_ladder", "pair_seed", "read_results", "ladder_ranks", "plot_ladder", "ARGS_FILE", "RESULTS_FILE",
+__all__ = ["run_ladder", "schedule_pairs", "pair_seed", "read_results", "ladder_ranks", "plot_ladder", "ARGS_FILE", "RESULTS_FILE",
            "LADDER_FILE", "PLOT_FILE"]
 
 ARGS_FILE = "ladder-args.json"
@@ -187,8 +187,22 @@ def _worker_task(task) -> tuple[tuple[int, int], list[dict]]:
 # ---------------------------------------------------------------- the ladder
 
 
+def schedule_pairs(n: int, schedule: str = "all") -> list[tuple[int, int]]:
+    """The pairs a ladder of ``n`` players plays: ``"all"`` (a round robin) or
+    ``"nearest:K"`` (each player against the K after it in the order given: for
+    players listed weakest to strongest, the pairs that measure the steps of the
+    ladder, at a fraction of a round robin's frames)."""
+    if schedule == "all":
+        return [(i, j) for i in range(n) for j in range(i + 1, n)]
+    name, _, k = schedule.partition(":")
+    if name != "nearest" or not k.isdigit() or int(k) < 1:
+        raise ValueError(f"schedule must be 'all' or 'nearest:K' (K >= 1), got {schedule!r}")
+    return [(i, j) for i in range(n) for j in range(i + 1, min(n, i + 1 + int(k)))]
+
+
 def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pair: int = 200, seed: int = 0,
                load: Callable[[str], Player] | None = None, workers: int = 1, tables: int = 16,
+               schedule: str = "all",
                table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
                anchor: str | None = None, prior_draws: float = DEFAULT_PRIOR_DRAWS, n_boot: int = N_BOOT,
                plot: bool = True, progress: bool = False) -> dict:
@@ -201,6 +215,7 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         seed: the ladder's seed (int >= 0).
         load: ``load(spec) -> Player`` for players given as specs.
         workers: processes playing pairs (1: in this process).
+        schedule: which pairs play (``schedule_pairs``: ``"all"`` or ``"nearest:K"``).
         tables: frames played side by side in each match.
         table, max_shots, max_speed: the game's.
         anchor, prior_draws, n_boot: the Elo fit's (``elo.fit_elo``).
@@ -225,8 +240,11 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         raise ValueError(f"the anchor {anchor!r} is not one of the ladder's players")
     F = int(frames_per_pair)
     d = Path(directory)
+    pairs = schedule_pairs(len(names), schedule)
     args = {"format": FORMAT, "players": names, "frames_per_pair": F, "seed": int(seed), "table": str(table),
             "max_shots": int(max_shots), "max_speed": float(max_speed)}
+    if schedule != "all":  # (ladders written before the option keep their arguments file)
+        args["schedule"] = schedule
     _claim(d, args)
     if int(workers) == 1:  # (with workers, each worker builds its own)
         for k, p in enumerate(objs):
@@ -237,14 +255,12 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
             _check_fixed(n, p)
 
     results_path = d / RESULTS_FILE
-    done = _done_frames(read_results(results_path, repair=True), names, F)
-    K = len(names)
+    done = _done_frames(read_results(results_path, repair=True), names, F, pairs)
     todo = []  # (pair, seed, missing frames)
-    for i in range(K):
-        for j in range(i + 1, K):
-            missing = [k for k in range(F) if k not in done[(i, j)]]
-            if missing:
-                todo.append(((i, j), pair_seed(seed, i, j), missing))
+    for i, j in pairs:
+        missing = [k for k in range(F) if k not in done[(i, j)]]
+        if missing:
+            todo.append(((i, j), pair_seed(seed, i, j), missing))
     match_kw = {"tables": int(tables), "table": table, "max_shots": int(max_shots), "max_speed": float(max_speed)}
     bar = None
     if progress and todo:
@@ -265,7 +281,7 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
             bar.close()
 
     records = read_results(results_path)
-    done = _done_frames(records, names, F)
+    done = _done_frames(records, names, F, pairs)
     missing = [(i, j) for (i, j), ks in done.items() if len(ks) != F]
     if missing:  # pragma: no cover - a bug, not a user error
         raise RuntimeError(f"pair {missing[0]} is missing frames after the run")
@@ -292,9 +308,8 @@ def _claim(d: Path, args: dict) -> None:
         atomic_write_json(ap, args)
 
 
-def _done_frames(records: list[dict], names: list[str], F: int) -> dict[tuple[int, int], dict[int, dict]]:
-    K = len(names)
-    done = {(i, j): {} for i in range(K) for j in range(i + 1, K)}
+def _done_frames(records: list[dict], names: list[str], F: int, pairs) -> dict[tuple[int, int], dict[int, dict]]:
+    done = {pair: {} for pair in pairs}
     for r in records:
         try:
             i, j = (int(x) for x in r["pair"])

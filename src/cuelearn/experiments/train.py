@@ -95,7 +95,7 @@ PRESETS: dict[str, dict] = {
     "paper": {},
     "taught": dict(network="candidates", method="negative-neutral", expert="planner", hidden=(64, 64),
                    activation="tanh", learning_rate=1e-3, replay_size=10000, replay_targets="all", replay_batch=32,
-                   confidence_step=0.05, white_fails=True),
+                   confidence_step=0.05, white_fails=True, lookahead=6, checkpoint_every=5000),
     "cuelearn": dict(method="negative-neutral", activation="tanh", learning_rate=0.02, replay_size=20000,
                      replay_targets="expert", replay_batch=32, symmetry=True, expert_any_red=True,
                      arrive_speed=0.5, confidence_step=0.05),
