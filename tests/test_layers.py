@@ -20,6 +20,7 @@ ALLOWED["configs"] = set()
 ALLOWED["experiments"] = set(ORDER) | _BASE
 ALLOWED["nodes"] = set(ORDER) | _BASE
 ALLOWED["play"] = set(ORDER) | _BASE  # the browser game: imported by cli.play only
+ALLOWED["scale"] = set(ORDER) | {"experiments"} | _BASE  # Ray (issue 15): imported by cli only
 ALLOWED["cli"] = set(ALLOWED) | {"experiments", "nodes"} | _BASE
 ALLOWED["env"].add("_gymnasium_plugin")  # the registration's strings, kept where the .pth hook finds them
 ALLOWED["_gymnasium_plugin"] = set()
@@ -124,3 +125,14 @@ def test_only_cli_play_imports_play():
                        if _layer(_module_name(p)) != "play"
                        and any(_layer(t) == "play" for t in _imports(p, top_level_only=False)))
     assert importers == ["cuelearn.cli.play"], importers
+
+
+def test_only_cli_imports_scale():
+    """``cuelearn.scale`` (Ray) is a leaf: only the CLI imports it (and only for ``--ray``)."""
+    importers = sorted(_module_name(p) for p in _sources()
+                       if _layer(_module_name(p)) != "scale"
+                       and any(_layer(t) == "scale" for t in _imports(p, top_level_only=False)))
+    assert importers and all(m.startswith("cuelearn.cli.") for m in importers), importers
+    top = [_module_name(p) for p in _sources() if _layer(_module_name(p)) != "scale"
+           and any(_layer(t) == "scale" for t in _imports(p, top_level_only=True))]
+    assert top == [], top  # never at import time: inside the commands' run, behind --ray

@@ -10,6 +10,10 @@ one object: ``{"players": [row, ...], "games", "seed", "layouts"}``, each
 row with ``pot_rate``, ``white_potted_rate``, ``no_hit_rate``,
 ``mean_reward``, ``shots_to_clear``, ``cleared_rate`` (each ``{"mean": ..,
 "ci95": [lo, hi]}``), ``shots``, ``games``, ``player`` and ``settings``.
+
+``--ray ADDRESS`` plays the games as Ray tasks (``--ray-chunk`` games each) on
+a cluster (docs/scale.md): the same output but for the timings, and one line
+on stderr saying where it ran.
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--num-envs", type=int, default=16, help="tables played side by side, 1-1024 (default 16)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-progress", action="store_true")
+    from .ray_args import add_ray_arguments
+
+    add_ray_arguments(p, chunk="games")
 
 
 def run(args) -> int:
@@ -56,14 +63,30 @@ def run(args) -> int:
         raise UserError(f"--num-envs must be in 1..1024, got {args.num_envs}")
     if args.rank is not None and not 0 <= args.rank <= 1000:
         raise UserError(f"--rank must be in 0..1000, got {args.rank}")
+    from .ray_args import check_ray_arguments
+
+    check_ray_arguments(args)
     defaults = {"rank": args.rank, "greedy": True if args.greedy else None}
     try:
         players = [load_player(spec, defaults=defaults) for spec in args.players]
     except SpecError as exc:
         raise UserError(str(exc)) from None
-    results = [evaluate_player(pl, games=args.games, seed=args.seed, layouts=args.layouts,
-                               max_shots=args.max_shots, num_envs=args.num_envs,
-                               progress=not (args.no_progress or args.json)) for pl in players]
+    progress = not (args.no_progress or args.json)
+    if args.ray is not None:
+        from .ray_args import ray_cluster, report
+
+        with ray_cluster(args) as info:
+            from ..scale.evaluate import evaluate_on_ray
+
+            stats: dict = {}
+            results = evaluate_on_ray(players, args.players, defaults=defaults, games=args.games, seed=args.seed,
+                                      layouts=args.layouts, max_shots=args.max_shots, num_envs=args.num_envs,
+                                      chunk=args.ray_chunk, cpus=info.cpus, progress=progress, stats=stats)
+            report("evaluate", info, stats)
+    else:
+        results = [evaluate_player(pl, games=args.games, seed=args.seed, layouts=args.layouts,
+                                   max_shots=args.max_shots, num_envs=args.num_envs, progress=progress)
+                   for pl in players]
     if args.json:
         print(json.dumps({"players": [r.to_json() for r in results], "games": args.games, "seed": args.seed,
                           "layouts": args.layouts}, sort_keys=True))

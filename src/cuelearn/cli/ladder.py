@@ -9,6 +9,9 @@ bootstrap over frames (docs/ladder.md). Results of finished frames are saved
 in DIR as they come: killed and run again with the same arguments, the
 ladder continues and ends with the table of an uninterrupted run. Writes
 ``DIR/ladder.json`` and ``DIR/ladder.png``; ``--json`` prints ladder.json's object.
+``--ray ADDRESS`` plays chunks of frames as Ray tasks on a cluster
+(docs/scale.md); this process appends them to DIR as they come back, so the
+same resume works, and the ladder is the same.
 """
 
 from __future__ import annotations
@@ -29,6 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-shots", type=int, default=300, help="shots of both players that end a frame (default 300)")
     p.add_argument("--json", action="store_true", help="print ladder.json's object")
     p.add_argument("--no-progress", action="store_true")
+    from .ray_args import add_ray_arguments
+
+    add_ray_arguments(p, chunk="frames")
 
 
 def run(args) -> int:
@@ -40,7 +46,12 @@ def run(args) -> int:
     from ..experiments.ladder import run_ladder
     from .match import check_common, load_all
 
+    from .ray_args import check_ray_arguments
+
     check_common(args)
+    check_ray_arguments(args)
+    if args.ray is not None and args.workers != 1:
+        raise UserError("--workers is for this machine's processes; with --ray the cluster's CPUs play")
     if len(args.players) < 2:
         raise UserError(f"a ladder needs at least two players, got {len(args.players)}")
     if len(set(args.players)) != len(args.players):
@@ -50,11 +61,25 @@ def run(args) -> int:
     if not 1 <= args.workers <= 64:
         raise UserError(f"--workers must be in 1..64, got {args.workers}")
     load_all(args.players)  # every spec checked before a frame is played
+    kw = dict(frames_per_pair=args.frames_per_pair, seed=args.seed, load=load_player, workers=args.workers,
+              tables=args.tables, max_shots=args.max_shots, schedule=args.schedule,
+              progress=not (args.no_progress or args.json))
     try:
-        ladder = run_ladder(args.players, args.out, frames_per_pair=args.frames_per_pair, seed=args.seed,
-                            load=load_player, workers=args.workers, tables=args.tables, max_shots=args.max_shots,
-                            schedule=args.schedule,
-                            progress=not (args.no_progress or args.json))
+        if args.ray is not None:
+            from ..experiments.ladder import schedule_pairs
+            from .ray_args import ray_cluster, report
+
+            with ray_cluster(args) as info:
+                from ..scale.evaluate import default_chunk
+                from ..scale.match import RayExecutor
+
+                stats: dict = {}
+                frames = args.frames_per_pair * len(schedule_pairs(len(args.players), args.schedule))
+                chunk = args.ray_chunk or default_chunk(frames, info.cpus, args.tables)
+                ladder = run_ladder(args.players, args.out, executor=RayExecutor(stats), chunk=chunk, **kw)
+                report("ladder", info, dict(stats, chunk=chunk))
+        else:
+            ladder = run_ladder(args.players, args.out, **kw)
     except (ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0]) from None
     if args.json:

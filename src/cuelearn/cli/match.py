@@ -9,6 +9,8 @@ frames), the mean points per frame of each and the shots per frame; with
 ``--json`` one object ``{"a", "b", "frames", "wins", "draws", "losses",
 "score": {"mean", "ci95"}, "points_a", "points_b", "shots_per_frame", ...}``
 (wins, draws and losses are A's; ``--records`` adds one record per frame).
+``--ray ADDRESS`` plays the frames as Ray tasks (``--ray-chunk`` frames each)
+on a cluster (docs/scale.md): the same output but for the timings.
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--records", action="store_true", help="with --json: one record per frame as well")
     p.add_argument("--no-progress", action="store_true")
+    from .ray_args import add_ray_arguments
+
+    add_ray_arguments(p, chunk="frames")
 
 
 def check_common(args) -> None:
@@ -61,12 +66,27 @@ def run(args) -> int:
 
     from ..experiments.match import play_match
 
+    from .ray_args import check_ray_arguments
+
     check_common(args)
+    check_ray_arguments(args)
     if args.frames < 1:
         raise UserError(f"--frames must be at least 1, got {args.frames}")
     a, b = load_all([args.a, args.b])
-    res = play_match(a, b, frames=args.frames, seed=args.seed, tables=args.tables, max_shots=args.max_shots,
-                     name_a=args.a, name_b=args.b, progress=not (args.no_progress or args.json))
+    progress = not (args.no_progress or args.json)
+    if args.ray is not None:
+        from .ray_args import ray_cluster, report
+
+        with ray_cluster(args) as info:
+            from ..scale.match import match_on_ray
+
+            stats: dict = {}
+            res = match_on_ray(args.a, args.b, args.frames, args.seed, tables=args.tables, max_shots=args.max_shots,
+                               chunk=args.ray_chunk, cpus=info.cpus, progress=progress, stats=stats)
+            report("match", info, stats)
+    else:
+        res = play_match(a, b, frames=args.frames, seed=args.seed, tables=args.tables, max_shots=args.max_shots,
+                         name_a=args.a, name_b=args.b, progress=progress)
     if args.json:
         print(json.dumps(res.to_json(records=args.records), sort_keys=True))
         return 0

@@ -10,6 +10,12 @@ most those shots and ``--resume`` continues the run. The configuration flags
 are generated from ``TrainConfig`` (help and defaults stated there once);
 each overrides the chosen preset. With ``--resume`` they may be repeated
 with the run's own values, never changed (``--shots`` sets a new total).
+
+``--ray ADDRESS``: the tables are played by Ray actors on a cluster and this
+process learns (docs/scale.md): ``--ray-actors`` actors (default one per CPU
+of the cluster), weights sent to them every ``--ray-sync`` steps (default 1;
+with one actor the run is the local run, bit for bit). The run folder is the
+same; ``metadata.json`` states ``ray`` (actors, sync).
 """
 
 from __future__ import annotations
@@ -36,6 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_flags(p.add_argument_group("configuration"), TrainConfig, skip=_SKIP, presets=PRESETS)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the run's metadata as one JSON object")
+    from .ray_args import add_ray_arguments
+
+    add_ray_arguments(p, train=True)
 
 
 def config_from_args(args):
@@ -50,6 +59,18 @@ def config_from_args(args):
 
 
 def run(args) -> int:
+    from .ray_args import check_ray_arguments
+
+    check_ray_arguments(args)
+    if args.ray is None:
+        return _run(args, None)
+    from .ray_args import ray_cluster
+
+    with ray_cluster(args) as info:
+        return _run(args, info)
+
+
+def _run(args, cluster) -> int:
     import json
     from pathlib import Path
 
@@ -59,9 +80,19 @@ def run(args) -> int:
     from ..experiments.train import TrainConfig, Trainer
 
     out = Path(args.out)
+    lost: tuple = ()
+    if cluster is None:
+        make = Trainer
+    else:
+        from ..scale.train import ActorLost, RayTrainer
+
+        lost = (ActorLost,)
+
+        def make(config, out, **kw):
+            return RayTrainer(config, out, actors=args.ray_actors, sync=args.ray_sync, cpus=cluster.cpus, **kw)
     try:
         if args.resume:
-            trainer = Trainer(TrainConfig(), out, resume=True, shots=args.shots)
+            trainer = make(TrainConfig(), out, resume=True, shots=args.shots)
             given = flags_given(args, TrainConfig, skip=_SKIP)
             have = leaf_values(trainer.config)
             for key, value in given.items():
@@ -70,10 +101,15 @@ def run(args) -> int:
                     raise UserError(f"--{key.replace('_', '-')} {value} differs from the run's {have[key]}; "
                                     "a resumed run keeps its configuration (only --shots may change)")
         else:
-            trainer = Trainer(config_from_args(args), out)
+            trainer = make(config_from_args(args), out)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    meta = trainer.run(progress=not args.no_progress)
+    except lost as exc:
+        raise UserError(str(exc)) from None
+    try:
+        meta = trainer.run(progress=not args.no_progress)
+    except lost as exc:
+        raise UserError(str(exc)) from None
     if args.json:
         print(json.dumps(meta, sort_keys=True))
     else:

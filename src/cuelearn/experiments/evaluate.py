@@ -44,7 +44,8 @@ from ..agents.players import Player, Transition
 from ..game import LAYOUT_NAMES
 from .common import game_rng, layout_seed, make_vector_env
 
-__all__ = ["evaluate_player", "bootstrap_ci", "METRICS", "EvalResult", "format_table"]
+__all__ = ["evaluate_player", "play_games", "merge_games", "game_metrics", "eval_result", "bootstrap_ci", "METRICS",
+           "GAME_FIELDS", "EvalResult", "format_table"]
 
 METRICS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate")
 N_BOOT = 2000
@@ -90,24 +91,53 @@ def bootstrap_ci(num: np.ndarray, den: np.ndarray | None, rng: np.random.Generat
     return {"mean": mean, "ci95": [float(lo), float(hi)]}
 
 
-def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: str = "random",
-                    max_shots: int = 300, num_envs: int = 16, progress: bool = False) -> EvalResult:
-    """Play ``games`` games with ``player`` on its table and encodings, and measure it (module docstring)."""
+GAME_FIELDS = ("shots", "pots", "white", "no_hit", "reward", "cleared")
+
+
+def _game_ids(games) -> list[int]:
+    if isinstance(games, (int, np.integer)) and not isinstance(games, bool):
+        if int(games) < 1:
+            raise ValueError(f"games must be >= 1, got {games}")
+        return list(range(int(games)))
+    try:
+        ids = [int(g) for g in games]
+    except TypeError:
+        raise ValueError(f"games must be a number of games or a sequence of game indices, got {games!r}") from None
+    if not ids:
+        raise ValueError("games must name at least one game")
+    if min(ids) < 0:
+        raise ValueError(f"game indices must be >= 0, got {min(ids)}")
+    if len(set(ids)) != len(ids):
+        raise ValueError("games must not name a game twice")
+    return ids
+
+
+def play_games(player: Player, games=32, *, seed: int = 0, layouts: str = "random", max_shots: int = 300,
+               num_envs: int = 16, progress: bool = False) -> tuple[dict[str, np.ndarray], int, float]:
+    """Play games with ``player``: ``games`` a number N (games 0..N-1) or a
+    sequence of game indices (any subset, e.g. ``range(32, 64)``: a chunk of a
+    larger evaluation, played anywhere). Game g's layout and noise come from
+    its own (seed, g) streams and the player keeps its per-table state per
+    game, so each game's counts are the same in any batch or chunk.
+
+    Returns ``(per_game, shots, seconds)``: per-game arrays (``GAME_FIELDS``)
+    in the order of ``games``, the shots played and the wall time of the play.
+    """
     if layouts not in LAYOUT_NAMES:
         raise ValueError(f"layouts must be one of {', '.join(LAYOUT_NAMES)}, got {layouts!r}")
-    if int(games) < 1:
-        raise ValueError(f"games must be >= 1, got {games}")
-    n_tab = max(1, min(int(num_envs), int(games)))
+    ids = _game_ids(games)
+    n_games = len(ids)
+    n_tab = max(1, min(int(num_envs), n_games))
     env = make_vector_env(n_tab, player.observation, player.action, player.table, max_shots, layouts,
                           player.max_speed)
     tables = env.unwrapped
-    rngs = [game_rng("eval-noise", seed, g) for g in range(n_tab)]  # table i: its game's generator
-    per_game = {"shots": np.zeros(games, dtype=np.int64), "pots": np.zeros(games, dtype=np.int64),
-                "white": np.zeros(games, dtype=np.int64), "no_hit": np.zeros(games, dtype=np.int64),
-                "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool)}
-    obs, _ = env.reset(seed=[layout_seed("eval-layouts", seed, g) for g in range(n_tab)])
+    rngs = [game_rng("eval-noise", seed, ids[q]) for q in range(n_tab)]  # table i: its game's generator
+    per_game = {"shots": np.zeros(n_games, dtype=np.int64), "pots": np.zeros(n_games, dtype=np.int64),
+                "white": np.zeros(n_games, dtype=np.int64), "no_hit": np.zeros(n_games, dtype=np.int64),
+                "reward": np.zeros(n_games, dtype=np.float64), "cleared": np.zeros(n_games, dtype=bool)}
+    obs, _ = env.reset(seed=[layout_seed("eval-layouts", seed, ids[q]) for q in range(n_tab)])
     player.reset()
-    game_of = np.arange(n_tab)  # game played on each table; -1: idle
+    game_of = np.arange(n_tab)  # position (in ids) of the game played on each table; -1: idle
     next_game = n_tab
     t0 = time.perf_counter()
     total = 0
@@ -115,7 +145,7 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=games, unit="game", desc=f"evaluate {player.name}", dynamic_ncols=True)
+        bar = tqdm(total=n_games, unit="game", desc=f"evaluate {player.name}", dynamic_ncols=True)
     try:
         while np.any(game_of >= 0):
             balls = tables.balls() if player.needs_balls else None
@@ -138,10 +168,10 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                     per_game["cleared"][g] = bool(terms[i])
                     if bar is not None:
                         bar.update(1)
-                    if next_game < games:
+                    if next_game < n_games:
                         game_of[i] = next_game
-                        new_seeds[i] = layout_seed("eval-layouts", seed, next_game)
-                        rngs[i] = game_rng("eval-noise", seed, next_game)
+                        new_seeds[i] = layout_seed("eval-layouts", seed, ids[next_game])
+                        rngs[i] = game_rng("eval-noise", seed, ids[next_game])
                         reset_mask[i] = True
                         next_game += 1
                     else:
@@ -153,10 +183,35 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
         if bar is not None:
             bar.close()
         env.close()
-    seconds = time.perf_counter() - t0
+    return per_game, int(total), time.perf_counter() - t0
+
+
+def merge_games(parts: list[tuple[list[int], dict[str, np.ndarray]]], games: int) -> dict[str, np.ndarray]:
+    """Per-game arrays of games 0..games-1 from chunks ``(game indices, per_game)``
+    (``play_games``' output), in game order; ValueError unless the chunks hold
+    every game exactly once."""
+    seen = np.zeros(int(games), dtype=bool)
+    out: dict[str, np.ndarray] = {}
+    for ids, pg in parts:
+        ids = np.asarray(ids, dtype=np.int64)
+        if ids.size and (ids.min() < 0 or ids.max() >= games or seen[ids].any()):
+            raise ValueError("the chunks of an evaluation name a game twice or a game out of range")
+        seen[ids] = True
+        for k in GAME_FIELDS:
+            if k not in out:
+                out[k] = np.zeros(int(games), dtype=pg[k].dtype)
+            out[k][ids] = pg[k]
+    if not seen.all():
+        raise ValueError(f"the chunks of an evaluation miss game {int(np.flatnonzero(~seen)[0])}")
+    return out
+
+
+def game_metrics(per_game: dict[str, np.ndarray], seed: int) -> dict[str, dict]:
+    """The metrics (module docstring) of per-game arrays in game order, with
+    their bootstrap intervals (seeded by the evaluation seed)."""
     brng = np.random.default_rng([int(seed), 0xB007])
     g = per_game
-    metrics = {
+    return {
         "pot_rate": bootstrap_ci(g["pots"], g["shots"], brng),
         "white_potted_rate": bootstrap_ci(g["white"], g["shots"], brng),
         "no_hit_rate": bootstrap_ci(g["no_hit"], g["shots"], brng),
@@ -164,9 +219,30 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
         "shots_to_clear": bootstrap_ci(g["shots"], None, brng),
         "cleared_rate": bootstrap_ci(g["cleared"].astype(float), None, brng),
     }
+
+
+def eval_result(player: Player, per_game: dict[str, np.ndarray], shots: int, seconds: float, *, seed: int,
+                layouts: str, max_shots: int, num_envs: int) -> EvalResult:
+    """The :class:`EvalResult` of ``player`` from its per-game arrays of games
+    0..N-1 (in game order), however they were played."""
+    games = int(len(per_game["shots"]))
     settings = player.describe()
-    settings.update(games=int(games), seed=int(seed), layouts=layouts, max_shots=int(max_shots), tables=n_tab)
-    return EvalResult(player.name, per_game, metrics, int(total), seconds, settings)
+    settings.update(games=games, seed=int(seed), layouts=layouts, max_shots=int(max_shots),
+                    tables=max(1, min(int(num_envs), games)))
+    return EvalResult(player.name, per_game, game_metrics(per_game, seed), int(shots), seconds, settings)
+
+
+def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: str = "random",
+                    max_shots: int = 300, num_envs: int = 16, progress: bool = False) -> EvalResult:
+    """Play ``games`` games with ``player`` on its table and encodings, and measure it (module docstring)."""
+    if layouts not in LAYOUT_NAMES:
+        raise ValueError(f"layouts must be one of {', '.join(LAYOUT_NAMES)}, got {layouts!r}")
+    if int(games) < 1:
+        raise ValueError(f"games must be >= 1, got {games}")
+    per_game, total, seconds = play_games(player, int(games), seed=seed, layouts=layouts, max_shots=max_shots,
+                                          num_envs=num_envs, progress=progress)
+    return eval_result(player, per_game, total, seconds, seed=seed, layouts=layouts, max_shots=max_shots,
+                       num_envs=num_envs)
 
 
 def format_table(results: list[EvalResult]) -> str:

@@ -38,7 +38,11 @@ opponent) is refused.
 
 ``workers``: 1 (default) plays the pairs one after another in this process;
 more spreads chunks of frames over that many processes (``spawn`` start, one
-numba thread each). The results are identical either way.
+numba thread each). ``executor``: chunks of frames played elsewhere (e.g. the
+Ray tasks of ``cuelearn.scale``): a callable ``executor(tasks, names,
+match_kw)`` that yields ``(pair, records)`` as chunks finish, each task a
+``(pair, pair seed, frame indices)``; this process writes what comes back to
+results.jsonl. The results are identical either way.
 """
 
 from __future__ import annotations
@@ -57,7 +61,8 @@ from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
 from .elo import DEFAULT_PRIOR_DRAWS, N_BOOT, fit_elo
 from .match import MAX_SEED, play_match, summarise_frames
 
-__all__ = ["run_ladder", "schedule_pairs", "pair_seed", "read_results", "ladder_ranks", "plot_ladder", "ARGS_FILE", "RESULTS_FILE",
+__all__ = ["run_ladder", "schedule_pairs", "chunk_tasks", "check_fixed", "pair_seed", "read_results", "ladder_ranks",
+           "plot_ladder", "ARGS_FILE", "RESULTS_FILE",
            "LADDER_FILE", "PLOT_FILE"]
 
 ARGS_FILE = "ladder-args.json"
@@ -93,7 +98,7 @@ def _resolve_players(players, load) -> tuple[list[str], list[Player | None]]:
     return names, objs
 
 
-def _check_fixed(name: str, p) -> None:
+def check_fixed(name: str, p) -> None:
     if not callable(getattr(p, "act", None)):
         raise ValueError(f"ladder player {name!r} is not a player (it has no act method)")
     if getattr(p, "frame_over", None) is not None or getattr(p, "frame_player", None) is not None:
@@ -173,7 +178,7 @@ def _worker_player(k: int):
     objs = _WORKER["objs"]
     if objs[k] is None:
         objs[k] = _WORKER["load"](_WORKER["names"][k])
-        _check_fixed(_WORKER["names"][k], objs[k])
+        check_fixed(_WORKER["names"][k], objs[k])
     return objs[k]
 
 
@@ -202,7 +207,7 @@ def schedule_pairs(n: int, schedule: str = "all") -> list[tuple[int, int]]:
 
 def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pair: int = 200, seed: int = 0,
                load: Callable[[str], Player] | None = None, workers: int = 1, tables: int = 16,
-               schedule: str = "all",
+               schedule: str = "all", executor: Callable | None = None, chunk: int | None = None,
                table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
                anchor: str | None = None, prior_draws: float = DEFAULT_PRIOR_DRAWS, n_boot: int = N_BOOT,
                plot: bool = True, progress: bool = False) -> dict:
@@ -216,6 +221,9 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         load: ``load(spec) -> Player`` for players given as specs.
         workers: processes playing pairs (1: in this process).
         schedule: which pairs play (``schedule_pairs``: ``"all"`` or ``"nearest:K"``).
+        executor: plays the chunks of frames instead of this process or its
+            workers (module docstring); players must then be spec strings.
+        chunk: frames per chunk with workers or an executor (default 2 x tables).
         tables: frames played side by side in each match.
         table, max_shots, max_speed: the game's.
         anchor, prior_draws, n_boot: the Elo fit's (``elo.fit_elo``).
@@ -232,6 +240,10 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         raise ValueError(f"frames_per_pair must be >= 1, got {frames_per_pair}")
     if int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    if chunk is not None and int(chunk) < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    if executor is not None and any(p is not None for p in objs):
+        raise ValueError("with an executor, the ladder's players must be given as spec strings")
     if int(tables) < 1:
         raise ValueError(f"tables must be >= 1, got {tables}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < MAX_SEED:
@@ -246,13 +258,13 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
     if schedule != "all":  # (ladders written before the option keep their arguments file)
         args["schedule"] = schedule
     _claim(d, args)
-    if int(workers) == 1:  # (with workers, each worker builds its own)
+    if int(workers) == 1 and executor is None:  # (with workers or an executor, each builds its own)
         for k, p in enumerate(objs):
             if p is None:
                 objs[k] = load(names[k])
     for n, p in zip(names, objs):
         if p is not None:
-            _check_fixed(n, p)
+            check_fixed(n, p)
 
     results_path = d / RESULTS_FILE
     done = _done_frames(read_results(results_path, repair=True), names, F, pairs)
@@ -269,12 +281,17 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         bar = tqdm(total=sum(len(t[2]) for t in todo), unit="frame", desc="ladder", dynamic_ncols=True)
     log = _Log(results_path, names, bar=bar)
     try:
-        if int(workers) == 1:
+        chunk_size = max(1, 2 * int(tables)) if chunk is None else int(chunk)
+        if executor is not None:
+            if todo:
+                for pair, recs in executor(chunk_tasks(todo, chunk_size), names, match_kw):
+                    log.write(recs, tuple(pair))
+        elif int(workers) == 1:
             for (i, j), s, missing in todo:
                 play_match(objs[i], objs[j], frames=missing, seed=s, name_a=names[i], name_b=names[j],
                            on_frames=lambda recs, pair=(i, j): log.write(recs, pair), **match_kw)
         elif todo:
-            _run_workers(todo, names, objs, load, match_kw, int(workers), log)
+            _run_workers(chunk_tasks(todo, chunk_size), names, objs, load, match_kw, int(workers), log)
     finally:
         log.close()
         if bar is not None:
@@ -326,11 +343,15 @@ def _done_frames(records: list[dict], names: list[str], F: int, pairs) -> dict[t
     return done
 
 
-def _run_workers(todo, names, objs, load, match_kw, workers: int, log: _Log) -> None:
+def chunk_tasks(todo, chunk: int) -> list[tuple[tuple[int, int], int, list[int]]]:
+    """The frames still to play, ``(pair, pair seed, missing frames)`` per pair,
+    cut into tasks of at most ``chunk`` frames each."""
+    return [(pair, s, missing[c:c + chunk]) for pair, s, missing in todo for c in range(0, len(missing), chunk)]
+
+
+def _run_workers(tasks, names, objs, load, match_kw, workers: int, log: _Log) -> None:
     import multiprocessing as mp
 
-    chunk = max(1, 2 * int(match_kw["tables"]))
-    tasks = [(pair, s, missing[c:c + chunk]) for pair, s, missing in todo for c in range(0, len(missing), chunk)]
     ctx = mp.get_context("spawn")
     with ctx.Pool(min(workers, len(tasks)), initializer=_worker_init, initargs=(names, objs, load, match_kw)) as pool:
         for pair, recs in pool.imap_unordered(_worker_task, tasks):

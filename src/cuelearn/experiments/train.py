@@ -206,7 +206,7 @@ class Trainer:
 
     def close(self) -> None:
         """Release the run folder and the env without training (a run that is not run)."""
-        self.env.close()
+        self._close_tables()
         self.folder.close()
 
     def _build(self) -> None:
@@ -228,19 +228,47 @@ class Trainer:
     def checkpoint(self) -> None:
         """Write the checkpoint, the weights and the metadata (atomically)."""
         tensors, player_state = self.player.state_dict()
-        env_arrays, env_info = self.tables.get_state()
+        env_arrays, env_info, rng_state = self._tables_state()
         tensors.update({f"env.{k}": v for k, v in env_arrays.items()})
-        state = {"player": player_state, "env": env_info, "rng": self.rng.bit_generator.state,
+        state = {"player": player_state, "env": env_info, "rng": rng_state,
                  "table_games": self.games.to_dict(), "shots": self.shots_done, "games": self.games_done,
                  "elapsed": self.elapsed, "resumed": self.resumed}
+        state.update(self._extra_state())
         self.folder.save(self.player, tensors, state, self.metadata())
+
+    # Where the tables and the exploration generator live: here, in this
+    # process (a subclass may hold them elsewhere: cuelearn.scale's Ray actors).
+    def _tables_state(self) -> tuple[dict, dict, dict]:
+        """(env arrays, env info, the exploration generator's state) for the checkpoint."""
+        env_arrays, env_info = self.tables.get_state()
+        return env_arrays, env_info, self.rng.bit_generator.state
+
+    def _set_tables_state(self, arrays: dict, info: dict, rng_state: dict, state: dict) -> None:
+        self.rng.bit_generator.state = rng_state
+        self.tables.set_state(arrays, info)
+        self.obs = self.tables.observations()
+
+    def _extra_state(self) -> dict:
+        return {}
+
+    def _check_mode(self, state: dict) -> None:
+        """A run trained with Ray actors (``state["ray"]``) continues here only
+        when this loop plays the same shots: one actor, weights after every step."""
+        ray = state.get("ray")
+        if ray and (int(ray.get("actors", 1)), int(ray.get("sync", 1))) != (1, 1):
+            raise ValueError(f"{self.folder.path} was trained on a Ray cluster ({ray['actors']} actors, weights sent "
+                             f"every {ray['sync']} steps); continue it with --ray")
+
+    def _close_tables(self) -> None:
+        self.env.close()
 
     def _load(self) -> tuple[dict, dict]:
         arrays, state = self.folder.load()
+        self._check_mode(state)
         try:
             self.player.load_state_dict(arrays, state["player"], source=f"checkpoint {self.folder.path}")
-            self.rng.bit_generator.state = state["rng"]
-            self.tables.set_state({k[4:]: v for k, v in arrays.items() if k.startswith("env.")}, state["env"])
+            self._set_tables_state({k[4:]: v for k, v in arrays.items() if k.startswith("env.")}, state["env"],
+                                   state["rng"], state)
             self.games = _TableGames.from_dict(state["table_games"])
             self.shots_done, self.games_done = int(state["shots"]), int(state["games"])
             self.elapsed = float(state["elapsed"])
@@ -248,7 +276,6 @@ class Trainer:
             offsets, crcs = dict(state["offsets"]), dict(state["crcs"])
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"checkpoint {self.folder.checkpoint_file} does not fit this run ({exc})") from None
-        self.obs = self.tables.observations()
         return offsets, crcs
 
     def metadata(self, summary: dict | None = None) -> dict:
@@ -341,7 +368,7 @@ class Trainer:
                 self.checkpoint()
         finally:
             bar.close()
-            self.env.close()
+            self._close_tables()
         meta = self.metadata(self.summary())
         self.folder.write_metadata(meta)
         self.folder.close()
