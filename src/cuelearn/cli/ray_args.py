@@ -47,18 +47,27 @@ def check_ray_arguments(args) -> None:
 
 @contextmanager
 def ray_cluster(args):
-    """The cluster of ``--ray`` for the block (``scale.cluster.ClusterInfo``); a UserError when there is none."""
+    """The cluster of ``--ray`` for the block (``scale.cluster.ClusterInfo``); a UserError when there is none.
+    Inside the block ``sys.stdout`` is stderr (see below): print the command's output after it."""
     from cuelearn.cli.main import UserError
 
     from ..scale.cluster import ClusterError, cluster
+
+    import sys
 
     stack = ExitStack()
     try:
         info = stack.enter_context(cluster(args.ray, workers=args.ray_workers))
     except ClusterError as exc:
         raise UserError(str(exc)) from None
-    with stack:
-        yield info
+    # Ray's driver prints the cluster's error messages (a worker lost, a task retried) to sys.stdout from a
+    # thread of its own: they go to stderr while connected, and the command prints its output after the block.
+    real, sys.stdout = sys.stdout, sys.stderr
+    try:
+        with stack:
+            yield info
+    finally:
+        sys.stdout = real
 
 
 def report(what: str, info, stats: dict) -> None:

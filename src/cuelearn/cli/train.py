@@ -63,15 +63,17 @@ def run(args) -> int:
 
     check_ray_arguments(args)
     if args.ray is None:
-        return _run(args, None)
-    from .ray_args import ray_cluster
+        trainer, meta = _train(args, None)
+    else:
+        from .ray_args import ray_cluster
 
-    with ray_cluster(args) as info:
-        return _run(args, info)
+        with ray_cluster(args) as info:
+            trainer, meta = _train(args, info)
+    return _report(args, trainer, meta)
 
 
-def _run(args, cluster) -> int:
-    import json
+def _train(args, cluster):
+    """(trainer, metadata) of the run, trained here or with its tables on ``cluster``."""
     from pathlib import Path
 
     from cuelearn.cli.main import UserError
@@ -110,6 +112,14 @@ def _run(args, cluster) -> int:
         meta = trainer.run(progress=not args.no_progress)
     except lost as exc:
         raise UserError(str(exc)) from None
+    return trainer, meta
+
+
+def _report(args, trainer, meta) -> int:
+    import json
+    from pathlib import Path
+
+    out = Path(args.out)
     if args.json:
         print(json.dumps(meta, sort_keys=True))
     else:
