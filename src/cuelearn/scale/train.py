@@ -115,6 +115,10 @@ class TableActor:
                 "first_hit": list(info["first_hit"]), "potted": list(info["potted"]),
                 "last": dict(player.last), "seconds": time.perf_counter() - t0}
 
+    def play(self, rounds: int) -> list[dict]:
+        """``rounds`` steps in a row (one Ray call for several: the call's cost is paid once)."""
+        return [self.step() for _ in range(int(rounds))]
+
     def get_state(self):
         arrays, info = self.tables.get_state()
         return arrays, info, self.rng.bit_generator.state
@@ -127,6 +131,8 @@ class TableActor:
     def close(self) -> None:
         self.env.close()
 
+
+CALLS_PER_BLOCK = 4  # calls a block of steps is asked for in, per actor
 
 _RemoteActor = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(TableActor)
 
@@ -267,17 +273,25 @@ class RayTrainer(Trainer):
         self._synced = True
 
     def _step(self) -> None:
-        """One block: ``sync`` steps of every actor, learned step by step in table order."""
+        """One block: ``sync`` steps of every actor, learned step by step in table order.
+
+        The block's steps are asked for in ``calls_per_block`` calls of
+        several steps each (a Ray call costs about a millisecond here, a step
+        of a few tables less), so that the learner starts on the first steps
+        while the actors play the next ones."""
         if not self._synced:
             self._broadcast()
-        refs = [[a.step.remote() for _ in range(self.sync)] for a in self.actors]
-        for r in range(self.sync):
+        n = max(1, -(-self.sync // CALLS_PER_BLOCK))  # steps per call
+        sizes = [min(n, self.sync - c) for c in range(0, self.sync, n)]
+        refs = [[a.play.remote(k) for k in sizes] for a in self.actors]
+        for c in range(len(sizes)):
             t0 = time.perf_counter()
-            parts = self._get([refs[a][r] for a in range(self.n_actors)])
-            t1 = time.perf_counter()
-            self._learn(parts)
-            self.wait_seconds += t1 - t0
-            self.learn_seconds += time.perf_counter() - t1
+            got = self._get([refs[a][c] for a in range(self.n_actors)])
+            self.wait_seconds += time.perf_counter() - t0
+            for r in range(sizes[c]):
+                t1 = time.perf_counter()
+                self._learn([got[a][r] for a in range(self.n_actors)])
+                self.learn_seconds += time.perf_counter() - t1
         self._synced = False
 
     def _learn(self, parts: list[dict]) -> None:
