@@ -412,3 +412,42 @@ def cluster_pids_of(pid: int) -> list[int]:
     from cuelearn.scale.cluster import cluster_pids
 
     return cluster_pids(pid)
+
+
+LOCAL_DRIVER = """
+import sys
+from cuelearn.scale.cluster import cluster
+from cuelearn.scale.evaluate import eval_chunk
+import ray
+with cluster("local", workers=2) as info:
+    assert info.cpus == 2, info
+    ray.get([eval_chunk.remote("random", None, {}, [g], 0, "random", 3, 1) for g in range(4)])
+    print("READY", flush=True)
+    sys.stdin.read()
+"""
+
+
+@needs_ray
+def test_ray_local_starts_a_private_cluster_on_loopback_that_plays_the_same():
+    """``--ray local``: the cluster the command starts itself listens on 127.0.0.1 only (the command sets
+    the loopback switch: it is not in this environment) and gives the local output."""
+    env = _env()
+    env.pop("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER")
+    p = subprocess.Popen([sys.executable, "-c", LOCAL_DRIVER], env=env, stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = p.stdout.readline()
+        assert line.strip() == "READY", (line, p.stderr.read() if p.poll() is not None else "")
+        pids = cluster_pids_of(p.pid)
+        found = _listeners(pids)
+        names = {Path(f"/proc/{pid}/comm").read_text().strip() for _, _, pid in found}
+    finally:
+        p.stdin.close()
+        p.wait(timeout=60)
+    assert {"gcs_server", "raylet"} <= names, names  # the check reads the private cluster's sockets
+    bad = [x for x in found if not _on_loopback(x[0])]
+    assert not bad, bad
+    args = ["evaluate", "random", "expert", "--games", 6, "--seed", 2, "--max-shots", 25, "--json"]
+    local = json.loads(cuelearn(*args).stdout)
+    assert _less_timings(json.loads(cuelearn(*args, "--ray", "local", "--ray-workers", 2).stdout)) == \
+        _less_timings(local)

@@ -164,6 +164,15 @@ def cluster(address: str, *, workers: int | None = None, timeout: float = CONNEC
         import ray
     except ImportError:
         raise ClusterError("--ray needs Ray: pip install 'cuelearn[ray]'") from None
+    if os.environ.get(LOOPBACK_ENV) == "0":
+        # Ray reads the switch when it is imported: a caller that imported it before would get a head
+        # (local) listening on every interface; the constant is what the switch sets (ray 2.60).
+        try:
+            import ray._private.ray_constants as constants
+
+            constants.ENABLE_RAY_CLUSTER = False
+        except (ImportError, AttributeError):  # pragma: no cover - another Ray than the pinned one
+            pass
     if ray.is_initialized():  # (a library caller that connected already)
         yield _info(address)
         return
