@@ -124,13 +124,14 @@ def test_animation_gif(tmp_path):
     n = animate_shot(o, p, width=256, fps=20)
     im = Image.open(p)
     assert im.size == (256, 128)
-    # steady frame rate: the shot's duration at 20 fps plus the final hold
-    assert n == math.ceil(o.result.events.duration * 20) + 1 + round(0.5 * 20)
+    # the count is the file's own: the shot at 20 fps, its final state held (equal frames merge into one)
+    assert n == im.n_frames
+    assert math.ceil(o.result.events.duration * 20) - 2 <= n <= math.ceil(o.result.events.duration * 20) + 1 + 10
     assert im.info["duration"] == 50
     # a game: several shots in one clip
     outs = [o] + [game.play(0.3, a, record=True) for a in (0.5, 2.0)]
     p2 = tmp_path / "game.gif"
-    assert animate_game(outs, p2, width=192, fps=10) > n // 2
+    assert animate_game(outs, p2, width=192, fps=10) == Image.open(p2).n_frames > n // 2
 
 
 def test_animation_needs_a_log(tmp_path):
@@ -195,3 +196,23 @@ def test_background_drawn_in_strips_equals_the_whole_picture_drawn_at_once(monke
     got = topview._draw_background(v.table, v.width, v.height, v.scale, v.u0, v.v0, 3 if antialias else 1)
     want = _whole_background(v.table, v.width, v.height, v.scale, v.u0, v.v0, 3 if antialias else 1)
     np.testing.assert_array_equal(got, want)
+
+
+def test_a_game_clip_shows_a_shots_score_only_once_it_is_played(monkeypatch):
+    """While a shot is set up and played the caption holds the total before it;
+    its score appears on the final state (the clip used to announce it early)."""
+    from cuelearn.render import animate
+
+    seen = []
+    real = animate._frame
+    monkeypatch.setattr(animate, "_frame", lambda view, state, trails, caption: seen.append(caption) or
+                        real(view, state, trails, caption))
+    game = PoolGame()
+    outs = [game.play(0.6, math.pi / 2 + 0.02, record=True), game.play(0.3, 0.5, record=True)]
+    view = TopView("pool-7ft", 128, antialias=True)
+    list(animate.game_frames(view, outs, fps=10))
+    first = outs[0]
+    before = f"shot 1  total {first.total - first.reward:g}"
+    after = f"shot 1  {first.reward:+g}  total {first.total:g}"
+    k = seen.index(after)
+    assert set(seen[:k]) == {before} and seen[k:].count(after) == round(0.4 * 10)

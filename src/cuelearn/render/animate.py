@@ -126,11 +126,14 @@ def _frame(view: TopView, state: BallState, trails: _Trails | None, caption: str
 
 def shot_frames(view: TopView, events: EventLog, fps: float = DEFAULT_FPS, speed: float = 1.0,
                 trail: float = 0.6, hold: float = 0.5, lead: float = 0.0, caption: str | None = None,
-                substeps: int = 3) -> Iterator[np.ndarray]:
+                substeps: int = 3, result_caption: str | None = None) -> Iterator[np.ndarray]:
     """RGB uint8 frames of one shot: ``lead`` s of the starting state, the shot
     at ``fps`` frames per second of clip (``speed`` s of shot per s of clip),
     then ``hold`` s of the final state. Trails are sampled ``substeps`` times
-    a frame so fast balls leave smooth lines."""
+    a frame so fast balls leave smooth lines. ``caption`` is drawn while the
+    shot is set up and played, ``result_caption`` (default: the same) on the
+    final state, so an outcome is shown only once it happened."""
+    result_caption = caption if result_caption is None else result_caption
     if not (fps > 0 and speed > 0):
         raise ValueError("fps and speed must be positive")
     trails = _Trails(view, events.initial.ids, trail * speed, fps / speed, substeps) if trail > 0 else None
@@ -149,19 +152,23 @@ def shot_frames(view: TopView, events: EventLog, fps: float = DEFAULT_FPS, speed
         state = events.state_at(t)
         yield _frame(view, state, trails, caption)
     for _ in range(int(round(hold * fps))):
-        yield _frame(view, state, None, caption)
+        yield _frame(view, state, None, result_caption)
 
 
 def game_frames(view: TopView, shots: Iterable, fps: float = DEFAULT_FPS, speed: float = 1.0,
                 trail: float = 0.6, hold: float = 0.4, captions: bool = True) -> Iterator[np.ndarray]:
     """Frames of consecutive shots (EventLogs, ShotResults or TurnOutcomes
-    played with ``record=True``); a TurnOutcome adds a caption."""
+    played with ``record=True``); a TurnOutcome adds a caption: the shot's
+    number and the total before it while it is played, its score and the new
+    total once the balls have stopped."""
     for item in shots:
         events = _log_of(item)
-        caption = None
+        before = after = None
         if captions and hasattr(item, "reward"):
-            caption = f"shot {item.shot}  {item.reward:+g}  total {item.total:g}"
-        yield from shot_frames(view, events, fps, speed, trail, hold=hold, lead=hold, caption=caption)
+            before = f"shot {item.shot}  total {item.total - item.reward:g}"
+            after = f"shot {item.shot}  {item.reward:+g}  total {item.total:g}"
+        yield from shot_frames(view, events, fps, speed, trail, hold=hold, lead=hold, caption=before,
+                               result_caption=after)
 
 
 def _clip_fps(path: str | Path, fps: float) -> float:
@@ -179,7 +186,8 @@ def _even(view: TopView) -> None:
 
 def save_animation(frames: Iterable[np.ndarray], path: str | Path, fps: float = DEFAULT_FPS) -> int:
     """Write RGB uint8 frames to ``path``: ``.gif`` (Pillow) or ``.mp4``
-    (ffmpeg, H.264). Returns the number of frames written.
+    (ffmpeg, H.264). Returns the number of frames in the file (a GIF holds
+    equal consecutive frames once, with a longer delay).
 
     Raises:
         EncoderUnavailable: ``.mp4`` without an encoder installed.
@@ -205,7 +213,8 @@ def save_animation(frames: Iterable[np.ndarray], path: str | Path, fps: float = 
         duration = 10 * max(2, int(round(100.0 / fps)))  # ms, whole centiseconds (see _clip_fps)
         frames_p[0].save(path, save_all=True, append_images=frames_p[1:], duration=duration, loop=0,
                          optimize=False, disposal=1)
-        return len(images)
+        with Image.open(path) as written:  # Pillow merges equal consecutive frames: count what the file holds
+            return int(written.n_frames)
     if suffix == ".mp4":
         exe = _ffmpeg_exe()
         if exe is None:
