@@ -139,12 +139,19 @@ def test_ctrl_c_checkpoints_and_resume_finishes(tmp_path):
 
 def test_demo_writes_the_report_with_plots_and_a_gif(tmp_path, capsys):
     rep = tmp_path / "report"
-    assert main(["demo", "--shots", "64", "--strong-shots", "64", "--games", "2", "--out", str(rep),
-                 "--runs", str(tmp_path / "demo"), "--no-progress"]) == 0
+    assert main(["demo", "--shots", "64", "--strong-shots", "64", "--taught-shots", "160", "--planner-games", "1",
+                 "--games", "2", "--out", str(rep), "--runs", str(tmp_path / "demo"), "--no-progress"]) == 0
     text = (rep / "REPORT.md").read_text()
     assert "## Demo" in text and "random" in text and "expert" in text and "demo_game.gif" in text
-    assert "cuelearn preset (64 shots)" in text
+    assert "cuelearn preset (64 shots)" in text and "taught preset (160 shots, rank 1)" in text
+    assert "planner, rank 1" in text and "demo_planner_game.gif" in text
     assert json.loads((tmp_path / "demo-cuelearn" / "config.json").read_text())["player"]["reinforcement"]["symmetry"] is True
-    for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif", "demo_cuelearn_learning_curve.png"):
+    for name in ("demo_learning_curve.png", "demo_fig4_games.png", "demo_game.gif", "demo_cuelearn_learning_curve.png",
+                 "demo_taught_curve.png", "demo_planner_ranks.png", "demo_planner_game.gif"):
         assert (rep / "figures" / name).stat().st_size > 1000, name
-    assert (rep / "figures" / "demo_game.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    from PIL import Image
+
+    for gif in ("demo_game.gif", "demo_planner_game.gif"):
+        assert (rep / "figures" / gif).read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+        frames = Image.open(rep / "figures" / gif).n_frames
+        assert f"; {frames} frames, 2x speed" in text, gif  # the caption states the file's own frame count

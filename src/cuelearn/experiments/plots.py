@@ -57,8 +57,11 @@ def learning_curve(shots: list[dict], path, title: str = "", window: int = 500) 
     ax2.plot(x, conf, color="tab:purple", lw=0.8, alpha=0.7, label="confidence")
     ax2.set_ylim(-0.02, 1.02)
     ax2.set_ylabel("confidence")
-    ax[0].legend(loc="upper left", fontsize=8)
-    ax2.legend(loc="upper right", fontsize=8)
+    # one legend for both axes, under the panel, so no curve covers it
+    h0, l0 = ax[0].get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax[0].legend(h0 + h2, l0 + l2, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8,
+                 frameon=False)
     ax[1].plot(x, 100 * moving_average(white, window), color="tab:red", label="white potted")
     ax[1].plot(x, 100 * moving_average(1 - hit, window), color="tab:blue", label="no red hit")
     ax[1].set_xlabel("shots played")
@@ -151,6 +154,68 @@ def plot_run(run_dir, window: int | None = None) -> list[Path]:
     except (OSError, ValueError):
         cfg = {}
     w = window or max(50, min(500, len(shots) // 10))
-    title = f"{cfg.get('method', '')} reinforcement, {cfg.get('observation', '')} in, {cfg.get('action', '')} out"
+    player = cfg.get("player", {}) if isinstance(cfg, dict) else {}
+    method = player.get("reinforcement", {}).get("method", "")
+    net = player.get("network", {}).get("kind", "mlp")
+    inputs = "candidate pots" if net == "candidates" else player.get("observation", "")
+    title = f"{method} reinforcement, {inputs} in, {player.get('action', '')} out"
     return [learning_curve(shots, run / "learning_curve.png", title, w),
             fig4(games, run / "fig4_games.png", max_shots=cfg.get("max_shots"))]
+
+
+def plot_curves(series: dict[str, list[dict]], path, title: str = "") -> Path:
+    """Learning curves (``bench/bench_curves.py`` rows): pot rate and shots to
+    clear a table against shots trained, one line per series, 95% intervals as bars."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for label, rows in series.items():
+        x = np.array([r["shots"] for r in rows], dtype=float)
+        for a, key, scale in ((ax[0], "pot_rate", 100.0), (ax[1], "shots_to_clear", 1.0)):
+            m = np.array([r[key]["mean"] for r in rows]) * scale
+            lo = np.array([r[key]["ci95"][0] for r in rows]) * scale
+            hi = np.array([r[key]["ci95"][1] for r in rows]) * scale
+            a.errorbar(x, m, yerr=[m - lo, hi - m], marker="o", ms=4, capsize=3, label=label)
+    ax[0].set_ylabel("a red potted, % of shots (held-out layouts)")
+    ax[1].set_ylabel("shots to clear a table (300: not cleared)")
+    for a in ax:
+        a.set_xscale("log")
+        a.set_xlabel("shots trained")
+        a.legend(fontsize=8)
+    ax[0].set_ylim(0, 100)
+    ax[1].set_ylim(bottom=0)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_rank_curve(rows: list[dict], path, title: str = "") -> Path:
+    """Pot rate and shots to clear against the execution-noise rank (rows with
+    ``rank``, ``pot_rate``, ``shots_to_clear``: ``{"mean", "ci95"}``)."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    r = np.array([row["rank"] for row in rows], dtype=float)
+    x = np.where(r > 0, r, 0.5)  # rank 0 drawn at 0.5 on the log axis
+    for a, key, scale, label in ((ax[0], "pot_rate", 100.0, "a red potted, % of shots"),
+                                 (ax[1], "shots_to_clear", 1.0, "shots to clear a table")):
+        m = np.array([row[key]["mean"] for row in rows]) * scale
+        lo = np.array([row[key]["ci95"][0] for row in rows]) * scale
+        hi = np.array([row[key]["ci95"][1] for row in rows]) * scale
+        a.errorbar(x, m, yerr=[m - lo, hi - m], marker="o", ms=4, capsize=3)
+        a.set_xscale("log")
+        a.set_xticks(x)
+        a.set_xticklabels([f"{v:g}" for v in r])
+        a.set_xlabel("rank (execution noise, tournament units)")
+        a.set_ylabel(label)
+        a.set_ylim(bottom=0)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+

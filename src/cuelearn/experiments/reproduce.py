@@ -351,54 +351,78 @@ def reproduce(cfg: ReproduceConfig) -> Path:
 
 
 # ------------------------------------------------------------------ demo
-def _demo_gif(run: Path, path: Path, shots: int = 20, seed: int = 0) -> tuple[int, float]:
-    """One game of the trained player (shot limit ``shots``) on a held-out layout, as a GIF."""
+def _game_gif(spec: str, path: Path, shots: int = 60, seed: int = 0) -> tuple[int, float, int, bool]:
+    """One game of a player (``spec``, the one loader) on a held-out layout, at
+    most ``shots`` shots, as a GIF: (frames in the file, score, shots, cleared)."""
     from ..agents import Transition
     from ..encodings import ObservationEncoding, balls_from_state, decode_actions
     from ..game import PoolGame, random_layout
     from ..render import animate_game
-    from .common import layout_seed
+    from .common import game_rng, layout_seed
 
-    player = load_player(str(run))
+    player = load_player(spec)
     player.reset()
     game = PoolGame(player.table, layout=random_layout(layout_seed("demo-layout", seed, 0)), max_shots=shots,
                     max_speed=player.max_speed)
     enc = ObservationEncoding(player.observation, game.table)
-    rng = np.random.default_rng([seed, 0x61F])
+    rngs = [game_rng("eval-noise", seed, 10 ** 6)]
     outcomes = []
     while not game.game_over:
         obs = enc.encode(game.state)[None]
         balls = [balls_from_state(game.state, game.table)] if player.needs_balls else None
-        act = player.act(obs, balls, rng)
+        act = player.act(obs, balls, rngs)
         p, a = decode_actions(act, player.action)
         o = game.play(float(p[0]), float(a[0]), record=True)
-        player.observe(Transition(obs, act, np.array([o.reward]), balls))
+        player.observe(Transition(obs, act, np.array([o.reward]), balls, white_potted=np.array([o.white_potted])))
         outcomes.append(o)
     n = animate_game(outcomes, path, width=320, fps=12, speed=2.0, hold=0.3)
-    return n, float(game.total)
+    return n, float(game.total), game.shots, game.reds_left == 0
+
+
+def _taught_curve(shots: int, folder: Path, games: int, seed: int, progress: bool) -> tuple[list[dict], float]:
+    """The taught preset trained to ``shots`` in stages (exact resume), evaluated
+    at each stage on held-out layouts at rank 1: rows as bench/bench_curves.py's."""
+    points = sorted({p for p in (shots // 4, shots // 2, shots) if p > 0})
+    rows, wall = [], 0.0
+    for k, point in enumerate(points):
+        t0 = time.perf_counter()
+        if k == 0:
+            meta = Trainer(TrainConfig.preset("taught", shots=point, seed=seed), folder).run(progress=progress)
+        else:
+            meta = Trainer(None, folder, resume=True, shots=point).run(progress=progress)
+        wall += time.perf_counter() - t0
+        ev = evaluate_player(load_player(f"{folder}:rank=1"), games=games, seed=seed)
+        rows.append({"shots": meta["shots"], "train_wall_s": wall, **ev.metrics, "eval": ev})
+    return rows, wall
+
+
+PLANNER_RANKS = (0, 1, 2, 4, 8, 16)
 
 
 def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", games: int = 64, seed: int = 0,
-             progress: bool = True, gif: bool = True, strong_shots: int = 60000) -> Path:
-    """Train the paper's best configuration (and, unless ``strong_shots`` is 0,
-    the ``cuelearn`` preset), evaluate them beside the baselines, write the
-    demo section of the report (plots, GIF)."""
-    from .plots import plot_run
+             progress: bool = True, gif: bool = True, strong_shots: int = 60000, taught_shots: int = 20000,
+             planner_games: int = 16) -> Path:
+    """Train the paper's best configuration, the ``cuelearn`` preset (unless
+    ``strong_shots`` is 0) and the ``taught`` preset (unless ``taught_shots`` is
+    0, with its learning curve), evaluate them beside the planner and the
+    baselines, draw the planner's rank curve, and write the demo section of the
+    report (plots, a GIF of the taught player and one of the planner)."""
+    from .plots import plot_curves, plot_rank_curve, plot_run
 
     out_p = Path(out)
     figs = out_p / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     run = Path(runs)
     strong = run.with_name(run.name + "-cuelearn")
-    for folder in (run, strong):
+    taught = run.with_name(run.name + "-taught")
+    for folder in (run, strong, taught):
         if folder.exists():
             shutil.rmtree(folder)
+
     def train_and_plot(config: TrainConfig, folder: Path) -> tuple[dict, float]:
         t0 = time.perf_counter()
         m = Trainer(config, folder).run(progress=progress)
-        seconds = time.perf_counter() - t0
-        plot_run(folder)
-        return m, seconds
+        return m, time.perf_counter() - t0
 
     cfg = TrainConfig.preset("paper", method="negative", shots=int(shots), seed=int(seed), num_envs=16,
                              layout="random")
@@ -410,23 +434,46 @@ def run_demo(shots: int = 5000, out: str = "report", runs: str = "runs/demo", ga
         strong_cfg = TrainConfig.preset("cuelearn", shots=int(strong_shots), seed=int(seed))
         strong_meta, t_strong = train_and_plot(strong_cfg, strong)
         shutil.copyfile(strong / "learning_curve.png", figs / "demo_cuelearn_learning_curve.png")
-    evals = {}
-    players = [(str(run), f"trained network, paper's configuration (negative, {shots:,} shots)")]
+    curve, t_taught = [], 0.0
+    if taught_shots > 0:
+        curve, t_taught = _taught_curve(int(taught_shots), taught, games, int(seed), progress)
+        plot_run(taught)
+        shutil.copyfile(taught / "fig4_games.png", figs / "demo_taught_fig4_games.png")
+        plot_curves({"taught preset (rank 1)": curve}, figs / "demo_taught_curve.png",
+                    title="The taught player's learning curve (held-out layouts)")
+    evals: dict[str, EvalResult] = {}
+    players = [(str(run), f"paper's configuration (negative, {shots:,} shots)")]
     if strong_meta is not None:
-        players.append((str(strong), f"trained network, cuelearn preset ({strong_shots:,} shots)"))
+        players.append((str(strong), f"cuelearn preset ({strong_shots:,} shots)"))
     for spec, label in players + [("random", "random"), ("expert", "expert")]:
         evals[label] = _evaluate(spec, games, seed=seed)
+    if curve:
+        evals[f"taught preset ({curve[-1]['shots']:,} shots, rank 1)"] = curve[-1]["eval"]
+    evals["planner, rank 1"] = _evaluate("planner:rank=1", games, seed=seed)
     greedy = _evaluate(f"{run}:greedy=true", games, seed=seed)
-    gif_line = ""
+    rank_rows = []
+    if planner_games > 0:
+        for r in PLANNER_RANKS:
+            ev = _evaluate(f"planner:rank={r}", planner_games, seed=seed)
+            rank_rows.append({"rank": r, **ev.metrics})
+        plot_rank_curve(rank_rows, figs / "demo_planner_ranks.png",
+                        title=f"The planner against its execution noise ({planner_games} held-out games a rank)")
+    gif_lines = []
     if gif:
-        shown = strong if strong_meta is not None else run
-        try:
-            n, total = _demo_gif(shown, figs / "demo_game.gif", seed=seed)
-            gif_line = (f"\n![one game](figures/demo_game.gif)\n\nOne game of the trained player "
-                        f"({'cuelearn preset' if shown == strong else 'paper configuration'}) on a held-out "
-                        f"random layout, limited to 20 shots ({n} frames, 2x speed); it scored {total:+g}.\n")
-        except Exception as exc:  # the GIF is a nicety; never lose the report for it
-            gif_line = f"\n(GIF not written: {exc})\n"
+        shown = [("planner:rank=1", "demo_planner_game.gif", "the planner at rank 1")]
+        if curve:
+            shown.insert(0, (f"{taught}:rank=1", "demo_game.gif", "the taught player at rank 1"))
+        elif strong_meta is not None:
+            shown.insert(0, (str(strong), "demo_game.gif", "the cuelearn preset's player"))
+        for spec, name, who in shown:
+            try:
+                n, total, played, cleared = _game_gif(spec, figs / name, seed=seed)
+                ending = f"cleared the table in {played} shots" if cleared else f"{played} shots, not cleared"
+                gif_lines.append(f"\n![{who}](figures/{name})\n\nOne game of {who} on a held-out random layout "
+                                 f"({ending}, scoring {total:+g}; {n} frames, 2x speed; a shot's score appears "
+                                 "once its balls have stopped).\n")
+            except Exception as exc:  # the GIF is a nicety; never lose the report for it
+                gif_lines.append(f"\n(GIF of {who} not written: {exc})\n")
     s = meta["summary"]
     ev_rows = [_eval_row(k, v) for k, v in evals.items()] + \
         [_eval_row("paper's configuration, greedy (no noise)", greedy)]
@@ -441,14 +488,46 @@ learning rate {strong_cfg.player.network.learning_rate}, replay of the expert's 
 {strong_cfg.player.reinforcement.replay_batch}, every target learned with its three mirror images, an expert that
 keeps to the first red on the table and brings the white to it at
 {strong_cfg.player.expert.arrive_speed} m/s, confidence step {strong_cfg.player.exploration.confidence_step}:
-{strong_meta['shots']} shots on
-{strong_cfg.num_envs} tables, wall time {t_strong:.1f} s. During training: reward
+{strong_meta['shots']} shots on {strong_cfg.num_envs} tables, wall time {t_strong:.1f} s. During training: reward
 {ss['mean_reward']:+.2f} per shot, white potted {100 * ss['white_potted_rate']:.1f}%, no red hit
 {100 * ss['no_hit_rate']:.1f}%.
 
 ![learning curve, cuelearn preset](figures/demo_cuelearn_learning_curve.png)
 """
-    text = f"""## Demo: the paper's best configuration
+    taught_text = ""
+    if curve:
+        lines = [[f"{r['shots']:,}", f"{r['train_wall_s']:.0f}", pct_ci(r["pot_rate"]), pct_ci(r["white_potted_rate"]),
+                  "{:.1f} [{:.1f}, {:.1f}]".format(r["shots_to_clear"]["mean"], *r["shots_to_clear"]["ci95"])]
+                 for r in curve]
+        taught_text = f"""
+### The taught player (`cuelearn train --preset taught`)
+
+A network that names the red and the pocket it plays and corrects the
+ghost-ball shot (docs/players.md, "The taught player"), taught by the
+planner through the paper's negative-neutral reinforcement: {curve[-1]['shots']:,} shots on 16
+tables in {t_taught:.0f} s of training (evaluations not counted). At points of the run, on
+{games} held-out random layouts at rank 1 (tournament noise):
+
+{md_table(["shots trained", "training s", "potted a red", "white potted", "shots to clear"], lines)}
+
+![the taught player's learning curve](figures/demo_taught_curve.png)
+![games of the taught run](figures/demo_taught_fig4_games.png)
+
+Its games during training, first to last (cf. the paper's Fig. 4): each dot
+is a game, how many shots it took to clear the table.
+"""
+    rank_text = ""
+    if rank_rows:
+        rank_text = f"""
+### The planner against its noise
+
+The planner (`planner:rank=R`, docs/players.md) on {planner_games} held-out layouts per rank:
+a rank multiplies the tournament execution noise (sigma_phi 0.125 deg,
+sigma_V 0.075 m/s per unit). Command of the full figure: `bench/bench_planner.py`.
+
+![the planner's rank curve](figures/demo_planner_ranks.png)
+"""
+    text = f"""## Demo: the paper's best configuration, the taught player, the planner
 
 Command: `cuelearn demo` (what `make demo` runs). Machine: {machine_line()}.
 
@@ -464,14 +543,13 @@ reward {s['mean_reward']:+.2f} per shot, white potted {100 * s['white_potted_rat
 
 ![learning curve](figures/demo_learning_curve.png)
 ![games](figures/demo_fig4_games.png)
+{strong_text}{taught_text}
+Evaluation on {games} held-out random layouts (their layouts come from a
+seed stream no training draws from), whole games of at most 300 shots; 95% CI
+from a game-level bootstrap. A network plays as the paper's player: shots
+drawn about its output, spread from its confidence, which follows its rule
+during the game (weights frozen). Evaluation speed {eval_sps:.0f} shots/s.
 
-Evaluation on {games} held-out random layouts (layout seeds >= 10^9, never
-used in training), whole games of at most 300 shots; 95% CI from a
-game-level bootstrap. The network plays as the paper's player: shots drawn
-about its output, spread from its confidence, which follows its rule during
-the game (weights frozen). Evaluation speed {eval_sps:.0f} shots/s.
-
-{strong_text}
 {md_table(EVAL_HEADERS, ev_rows)}
-{gif_line}"""
+{rank_text}{"".join(gif_lines)}"""
     return write_section(out_p, "demo", text)
