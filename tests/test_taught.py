@@ -20,37 +20,53 @@ from cuelearn.experiments.report import read_csv
 from cuelearn.experiments.train import TrainConfig, Trainer
 
 # A CI-sized run: 4,000 shots of the taught preset on 16 tables (about 12 s
-# here). Measured (the fixture below, evaluation seed 0,
-# 16 held-out games, rank 1): a red potted on 59% of its shots, white potted
-# 8%, a table cleared in 25 shots; the paper's expert at rank 1 pots 14%
-# [13, 15] (docs/players.md). Per-shot rates are ratios over whole games, and
-# a game of the taught player has ~25 shots, so 16 games hold ~400 shots: the
-# standard error of its pot rate is about sqrt(0.6 * 0.4 / 400) = 2.5 points
-# (the game bootstrap widens it a little). The margin, 25 points above the
-# expert, is 20 points below the measured difference (45 points), 8 standard
-# errors; a player that never strikes pots nothing and one that plays at
-# random pots ~11%, far under either bound.
+# here), against the paper's expert and against the same network untrained
+# (16 shots: one step). The untrained one is the scaffold: candidates ordered
+# by the planner's geometric estimate and the lookahead's check; what the run
+# adds on top of it is what the network learned. Measured (the fixture below,
+# evaluation seed 0, 32 held-out games, rank 1; docs/players.md): the run pots
+# a red on 78% [75, 82] of its shots with the white potted on 3.4%, the
+# untrained network 53% [50, 56] with 11.8%, the paper's expert 14% [13, 15].
+# Per-shot rates are ratios over whole games; 32 games of ~18 shots hold ~590
+# shots, so the standard error of a pot rate is about sqrt(0.8 * 0.2 / 590)
+# = 1.6 points (the game bootstrap widens it a little). The margins: 25 points
+# above the expert (the measured gap is 64), 8 points above the untrained
+# network (the measured gap is 26: about 10 standard errors of the
+# difference), each with disjoint 95% intervals. A player that never strikes pots nothing, one that
+# plays at random ~11%.
 CI_SHOTS = 4000
-GAMES = 16
+GAMES = 32
 POT_MARGIN = 0.25
+LEARNED_MARGIN = 0.08
 
 
 @pytest.fixture(scope="module")
 def taught_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "taught"
     meta = Trainer(TrainConfig.preset("taught", shots=CI_SHOTS, seed=0), out).run(progress=False)
+    untrained = tmp_path_factory.mktemp("runs") / "untrained"
+    Trainer(TrainConfig.preset("taught", shots=16, seed=0), untrained).run(progress=False)
     taught = evaluate_player(load_player(f"{out}:rank=1"), games=GAMES, seed=0)
     expert = evaluate_player(load_player("expert:rank=1"), games=GAMES, seed=0)
-    return out, meta, taught, expert
+    scaffold = evaluate_player(load_player(f"{untrained}:rank=1"), games=GAMES, seed=0)
+    return out, meta, taught, expert, scaffold
 
 
 def test_a_short_taught_run_pots_far_more_than_the_papers_expert(taught_run):
-    _, meta, taught, expert = taught_run
+    _, meta, taught, expert, _ = taught_run
     t, e = taught.metrics["pot_rate"], expert.metrics["pot_rate"]
     assert t["mean"] >= e["mean"] + POT_MARGIN, (t, e)
     assert t["ci95"][0] > e["ci95"][1], (t, e)
     assert taught.metrics["mean_reward"]["ci95"][0] > expert.metrics["mean_reward"]["ci95"][1]
     assert meta["shots"] >= CI_SHOTS and meta["expert_calls"] > 0  # the planner was asked
+
+
+def test_the_run_learned_beyond_its_scaffold(taught_run):
+    _, _, taught, _, scaffold = taught_run
+    t, u = taught.metrics["pot_rate"], scaffold.metrics["pot_rate"]
+    assert t["mean"] >= u["mean"] + LEARNED_MARGIN, (t, u)
+    assert t["ci95"][0] > u["ci95"][1], (t, u)
+    assert taught.metrics["white_potted_rate"]["mean"] < scaffold.metrics["white_potted_rate"]["mean"]
 
 
 def test_the_taught_player_loads_plays_the_same_in_any_batch_and_keeps_its_kind(taught_run):
