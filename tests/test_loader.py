@@ -163,3 +163,16 @@ def test_leaf_keys_flags_and_text_values():
     assert to_dict(from_dict(NetworkPlayerConfig, to_dict(NetworkPlayerConfig()))) == to_dict(NetworkPlayerConfig())
     assert set(PRESETS) == {"paper", "cuelearn", "taught"}
     assert math.isfinite(TrainConfig().player.max_speed)
+
+
+def test_the_shipped_taught_player_loads_with_network_keys():
+    from cuelearn.agents.taught import TaughtPlayer
+
+    p = load_player("taught")
+    assert isinstance(p, TaughtPlayer) and not p.learning and p.name == "taught"
+    q = load_player("taught:rank=1,greedy=true")
+    assert q.rank == 1.0 and q.greedy
+    with pytest.raises(SpecError, match="takes no key 'depth'"):
+        load_player("taught:depth=2")
+    with pytest.raises(SpecError, match="does not learn"):
+        load_player("taught", learn=True)

@@ -5,8 +5,9 @@ Spec grammar (the same on every command line: ``evaluate``, ``player-node``,
 
     NAME_OR_PATH[:key=value[,key=value...]]
 
-* ``NAME`` is a player of ``PLAYERS`` (``random``, ``expert``, ...), ``PATH`` a
-  run folder or a weights file from ``cuelearn train``;
+* ``NAME`` is a player of ``PLAYERS`` (``random``, ``expert``, ``planner``,
+  ``taught``: the network shipped in the package), ``PATH`` a run folder or a
+  weights file from ``cuelearn train``;
 * the keys are the fields of that player's spec config (``spec_keys(name)``),
   the values typed as text (``rank=2``, ``greedy=true``).
 
@@ -81,6 +82,21 @@ def _expert(cfg: ExpertSpec, *, max_speed: float = 6.0, **_) -> Player:
     return ExpertPlayer(Expert.from_config(cfg.expert, max_speed), rank=cfg.rank)
 
 
+SHIPPED = Path(__file__).resolve().parents[1] / "data"  # players that come with the package
+
+
+def _shipped_network(name: str):
+    """A builder for a network shipped in the package (``data/NAME``), with the network spec keys."""
+    def build(cfg: "NetworkSpec", **_) -> Player:
+        from .network_player import NetworkPlayer
+
+        try:
+            return NetworkPlayer.from_weights(SHIPPED / name, rank=cfg.rank, greedy=cfg.greedy)
+        except ValueError as exc:
+            raise SpecError(f"the shipped {name} player cannot be loaded ({exc})") from None
+    return build
+
+
 def _planner_spec():
     from .planner import PlannerConfig
 
@@ -93,6 +109,7 @@ PLAYERS: dict[str, tuple[Any, Callable[..., Player]]] = {
     "random": (RandomSpec, _random),
     "expert": (ExpertSpec, _expert),
     "planner": (_planner_spec, _planner),
+    "taught": (lambda: NetworkSpec, _shipped_network("taught")),
 }
 
 

@@ -1,6 +1,6 @@
 """``cuelearn train``: train a network player by positive or negative reinforcement.
 
-    cuelearn train [--preset paper|cuelearn] [--method ...] --shots N --seed S --out runs/NAME
+    cuelearn train [--preset taught|paper|cuelearn] [--method ...] --shots N --seed S --out runs/NAME
     cuelearn train --resume --out runs/NAME [--shots N]
 
 Writes weights (``model.safetensors``), config and metadata (JSON), a per-shot
@@ -21,11 +21,12 @@ _SKIP = ("shots",)  # --shots is declared by hand: with --resume it sets a new t
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ..configs import add_flags
-    from ..experiments.train import PRESETS, TrainConfig
+    from ..experiments.train import DEFAULT_PRESET, PRESETS, TrainConfig
 
-    p.add_argument("--preset", choices=tuple(PRESETS), default="paper",
-                   help="starting configuration: the paper's (default) or cuelearn's stronger one; "
-                        "the flags below override it")
+    p.add_argument("--preset", choices=tuple(PRESETS), default=DEFAULT_PRESET,
+                   help=f"starting configuration (default {DEFAULT_PRESET}: the planner's pupil, the strongest; "
+                        "paper: the paper's network and schemes; cuelearn: the paper's network with replay, mirrors "
+                        "and a smoother expert); the flags below override it")
     p.add_argument("--shots", type=int, default=None,
                    help=f"shots to train for (default {TrainConfig().shots}; with --resume: a new total, "
                         "default the run's own). Every step plays one shot on each of the --num-envs tables, "

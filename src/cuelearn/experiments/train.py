@@ -44,7 +44,7 @@ from ..configs import from_dict, leaf_overrides, merge, option, to_dict, validat
 from ..game import LAYOUT_NAMES
 from .common import UINT32_MAX, layout_seed, make_vector_env
 
-__all__ = ["TrainConfig", "Trainer", "train", "run_summary", "PRESETS"]
+__all__ = ["TrainConfig", "Trainer", "train", "run_summary", "PRESETS", "DEFAULT_PRESET"]
 
 
 @dataclass
@@ -84,7 +84,9 @@ class TrainConfig:
 
 
 # Named configurations, as leaf keys. "paper": the paper's best configuration
-# as it describes it (the defaults; the method is chosen per run).
+# as it describes it (the defaults; the method is chosen per run). "taught":
+# the candidate network taught by the planner (agents/taught.py;
+# docs/players.md, "The taught player"), the strongest.
 # "cuelearn": the paper's negative-neutral scheme with what made it learn to
 # aim within a CI-sized run (docs/players.md, "A player that beats the random
 # player"): tanh hidden layers, replay of the expert's targets in minibatches,
@@ -100,6 +102,9 @@ PRESETS: dict[str, dict] = {
                      replay_targets="expert", replay_batch=32, symmetry=True, expert_any_red=True,
                      arrive_speed=0.5, confidence_step=0.05),
 }
+
+
+DEFAULT_PRESET = "taught"  # what `cuelearn train` trains unless told otherwise: the strongest preset
 
 
 def run_summary(shots: list[dict] | None = None, games: list[dict] | None = None, num_envs: int = 1) -> dict:
