@@ -9,6 +9,7 @@ players, the same seed) and must agree shot for shot.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import math
 import socket
 import time
@@ -441,10 +442,10 @@ def test_kill_9_loses_nothing_the_client_saw_and_a_restart_continues(tmp_path):
     from cuelearn.agents.network_player import NetworkPlayer
 
     data = tmp_path / "data"
-    srv = PlayServer(data, "--learner-shots", "32")  # first start: trains DATA/learner-base itself
+    srv = PlayServer(data)  # first start: the learner starts from the shipped taught network
     try:
-        assert (data / "learner-base" / "model.safetensors").is_file()
-        assert srv.get("/api/learner")["shots"] == 32
+        shipped = NetworkPlayer.from_weights(Path(__file__).resolve().parents[1] / "src" / "cuelearn" / "data" / "taught")
+        assert srv.get("/api/learner")["shots"] == shipped.shots
         c = Client(srv.ws_url)
         state = c.new_game("learner", seed=5)[-1]
         seen_human = 0

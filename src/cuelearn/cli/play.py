@@ -3,10 +3,9 @@
 Starts the web server of ``cuelearn.play`` on ``--host``/``--port`` (loopback
 by default) and opens the page unless ``--no-browser``. ``--data`` keeps
 what must survive a restart (the learner, the adaptive ratings, the frames
-played). On first start without ``--learner``, a small learner is trained
-into ``DATA/learner-base`` (``--learner-shots`` shots of the cuelearn
-preset; once). A port in use, a bad host, an unwritable data folder, a bad
-spec: one line on stderr, exit 2.
+played). On first start without ``--learner``, the learning opponent starts
+from the ``taught`` network that ships with the package. A port in use, a
+bad host, an unwritable data folder, a bad spec: one line on stderr, exit 2.
 """
 
 from __future__ import annotations
@@ -14,8 +13,6 @@ from __future__ import annotations
 import argparse
 
 DEFAULT_DATA = "cuelearn-play"
-DEFAULT_LEARNER_SHOTS = 1200
-BASE = "learner-base"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,10 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"folder for what survives a restart (default ./{DEFAULT_DATA})")
     parser.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
     parser.add_argument("--learner", default=None, metavar="RUN",
-                        help="run folder or weights file the learning opponent starts from (default: a small "
-                             "run trained into DATA/learner-base on first start)")
-    parser.add_argument("--learner-shots", type=int, default=DEFAULT_LEARNER_SHOTS, metavar="N",
-                        help=f"shots of that first-start training (default {DEFAULT_LEARNER_SHOTS})")
+                        help="run folder or weights file the learning opponent starts from (default: the taught "
+                             "network shipped with the package)")
     parser.add_argument("--opponent", action="append", default=[], metavar="SPEC",
                         help="another player spec to offer (repeatable), e.g. a run folder or expert:rank=5")
     parser.add_argument("--log-level", default="warning", choices=("debug", "info", "warning", "error"))
@@ -110,35 +105,6 @@ def _lock(data):
     return fh
 
 
-def _first_learner(data, shots: int):
-    """DATA/learner-base: trained once (into a temporary folder, renamed when finished)."""
-    import shutil
-    import sys
-    import time
-
-    from cuelearn.experiments.train import TrainConfig, Trainer
-
-    base = data / BASE
-    if (base / "model.safetensors").is_file():
-        return base
-    partial = data / (BASE + ".partial")
-    if partial.exists():
-        shutil.rmtree(partial)  # a first start that was stopped half-way
-    print(f"cuelearn play: training the learning opponent's first network ({shots} shots, once) ...",
-          file=sys.stderr, flush=True)
-    t0 = time.perf_counter()
-    config = TrainConfig.preset("cuelearn", shots=shots, seed=0, replay_size=5000, checkpoint_every=shots)
-    Trainer(config, partial).run(progress=False)
-    for extra in ("learning_curve.png", "fig4_games.png", "run.lock"):
-        try:
-            (partial / extra).unlink()
-        except OSError:
-            pass
-    partial.rename(base)
-    print(f"cuelearn play: trained in {time.perf_counter() - t0:.0f} s into {base}", file=sys.stderr, flush=True)
-    return base
-
-
 def run(args: argparse.Namespace) -> int:
     import logging
     import threading
@@ -147,8 +113,6 @@ def run(args: argparse.Namespace) -> int:
     from cuelearn.cli.main import UserError
 
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(message)s")
-    if args.learner_shots < 16:
-        raise UserError(f"--learner-shots must be at least 16, got {args.learner_shots}")
     data = _data_folder(args.data)
     lock = _lock(data)  # noqa: F841  (held until the process ends)
     sock = _bind(args.host, args.port)
@@ -162,7 +126,9 @@ def run(args: argparse.Namespace) -> int:
             if not source.exists():
                 raise UserError(f"--learner {source} does not exist")
         elif not (data / "learner" / "checkpoint.safetensors").exists():
-            source = _first_learner(data, args.learner_shots)
+            from cuelearn.agents.loader import SHIPPED
+
+            source = SHIPPED / "taught"
         from cuelearn.play.hub import Hub
 
         try:

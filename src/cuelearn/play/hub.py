@@ -9,9 +9,7 @@ that must survive a restart:
   locked while the server runs, so one server per data folder);
 * ``adaptive.json``: the adaptive opponent's state per player name;
 * ``frames.jsonl``: one JSON line per finished frame (who, against whom,
-  points, winner), appended and fsynced as each frame ends;
-* ``learner-base/``: the small run that ``cuelearn play`` trains on first
-  start when no ``--learner`` is given (written by ``cli.play``).
+  points, winner), appended and fsynced as each frame ends.
 
 Every game's computation (physics, players, learning, saving) runs on one
 worker thread (``executor``), one job at a time: the shared learner and

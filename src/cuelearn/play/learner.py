@@ -57,9 +57,6 @@ class LearnerStore:
     """
 
     def __init__(self, folder, source=None, seed: int = 0) -> None:
-        import torch
-
-        torch.set_num_threads(1)  # the paper's net is tiny: one thread, leave the cores to the physics
         self.folder = Path(folder)
         self.run = RunFolder(self.folder)
         self.counts = {"human": 0, "ai": 0, "frames": 0}
@@ -105,7 +102,7 @@ class LearnerStore:
             self.player.load_state_dict(arrays, state["player"], source=f"checkpoint {run.checkpoint_file}")
             self.counts = {k: int(play.get(k, 0)) for k in self.counts}
             self.elapsed = float(play.get("elapsed", 0.0))
-            run.open_logs(state["offsets"])
+            run.open_logs(state["offsets"], state.get("crcs"))
         except (KeyError, TypeError) as exc:
             run.close()
             raise ValueError(f"checkpoint {run.checkpoint_file} is not a learner's ({exc})") from None
