@@ -34,7 +34,7 @@ def test_match_json_contract(capsys):
 @pytest.mark.parametrize("args,message", [
     (["match", "expert", "nobody", "--frames", "2"], "unknown player 'nobody'"),
     (["match", "expert", "random", "--frames", "0"], "--frames must be at least 1"),
-    (["match", "expert", "random", "--seed", "-3"], "--seed must be an integer in 0..4294967295"),
+    (["match", "expert", "random", "--seed", "-3"], "the seed must be an integer from 0 to 4,294,967,295"),
     (["match", "expert", "random", "--tables", "0"], "--tables must be in 1..1024"),
     (["ladder", "random", "--out", "x"], "at least two players"),
     (["ladder", "random", "random", "--out", "x"], "appears twice"),
@@ -43,7 +43,11 @@ def test_match_json_contract(capsys):
 ])
 def test_bad_arguments_are_one_sentence(args, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert main(args) == 2
+    try:
+        rc = main(args)
+    except SystemExit as exc:  # argparse's own refusals (a bad --seed) exit through it
+        rc = exc.code
+    assert rc == 2
     err = _err(capsys)
     assert message in err, err
     assert not (tmp_path / "x").exists()  # nothing written before the arguments were checked

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from cuelearn.agents.noise import SIGMA_PHI, SIGMA_TIP, SIGMA_V, ExecutionNoise
+from cuelearn.agents import load_player
 from cuelearn.agents.players import ExpertPlayer
 from cuelearn.agents.rng import generator_for
 from cuelearn.encodings import Balls, balls_from_state, decode_actions
@@ -342,3 +343,46 @@ def test_planner_at_rank_1_pots_far_more_than_the_expert_and_rank_8_less():
     assert p1 >= 0.60, p1
     assert p1 >= pe + 0.40, (p1, pe)
     assert p1 >= p8 + 0.10, (p1, p8)
+
+
+class _FirstShotSoft(PlannerPlayer):
+    """The noiseless planner, except that the first shot of every game is a
+    touch of the white away from everything (power 0): that shot pots nothing,
+    so the game's first visit ends at once."""
+
+    def reset(self, tables=None):
+        super().reset(tables)
+        fresh = getattr(self, "_fresh", None)
+        if tables is None or fresh is None:
+            self._fresh = None  # every table fresh (sized at the first act)
+        else:
+            fresh[np.asarray(tables, dtype=np.int64)] = True
+
+    def act(self, obs, balls, rng, tables=None):
+        actions = np.array(super().act(obs, balls, rng, tables), dtype=np.float64)
+        if self._fresh is None:
+            self._fresh = np.ones(len(actions), dtype=bool)
+        actions[self._fresh, 0] = 0.0  # power 0: no red can drop
+        self._fresh[:] = False
+        return actions
+
+
+def test_visit_markers_count_the_visits_a_clear_took():
+    """evaluate's human-scale markers on constructed play. The noiseless
+    planner clears these 8 random layouts (3-8 reds; measured: all 8 in one
+    visit) in its first visit; the same planner whose first shot is power 0
+    must show no one-visit clear at all (the soft shot ends visit 1 whatever
+    the table) and at least 2 visits a game, and it still clears most games
+    in two visits (its run from the untouched table). The random player
+    (12% of its shots pot) never runs a table."""
+    kw = dict(games=8, seed=5, layouts="random", max_shots=40, num_envs=8)
+    clean = evaluate_player(PlannerPlayer(rank=0.0), **kw).metrics
+    soft = evaluate_player(_FirstShotSoft(rank=0.0), **kw).metrics
+    rand = evaluate_player(load_player("random"), **kw).metrics
+    assert clean["one_visit_clear_rate"]["mean"] >= 0.75, clean
+    assert clean["visits_to_clear"]["mean"] <= 1.25
+    assert soft["one_visit_clear_rate"]["mean"] == 0.0
+    assert soft["visits_to_clear"]["mean"] >= 2.0
+    assert soft["two_visit_clear_rate"]["mean"] >= 0.75, soft
+    assert rand["one_visit_clear_rate"]["mean"] == 0.0 and rand["two_visit_clear_rate"]["mean"] == 0.0
+    assert rand["visits_to_clear"]["mean"] > 5

@@ -4,17 +4,21 @@
 
 SPEC is a player spec of the one loader (``random``, ``expert:rank=1``,
 ``runs/NAME:greedy=true``; docs/players.md). Per-shot pot rate, white-potted
-rate, no-hit rate, mean reward, and shots to clear the table, each with a
-95% interval (game-level bootstrap), one column per spec. With ``--json``,
+rate, no-hit rate, mean reward, shots and visits to clear the table, and
+the games cleared in one visit and in two (from the rack: break-and-runs),
+each with a 95% interval (game-level bootstrap), one column per spec. With ``--json``,
 one object: ``{"players": [row, ...], "games", "seed", "layouts"}``, each
 row with ``pot_rate``, ``white_potted_rate``, ``no_hit_rate``,
-``mean_reward``, ``shots_to_clear``, ``cleared_rate`` (each ``{"mean": ..,
+``mean_reward``, ``shots_to_clear``, ``cleared_rate``, ``visits_to_clear``,
+``one_visit_clear_rate``, ``two_visit_clear_rate`` (each ``{"mean": ..,
 "ci95": [lo, hi]}``), ``shots``, ``games``, ``player`` and ``settings``.
 """
 
 from __future__ import annotations
 
 import argparse
+
+from .arguments import seed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -23,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("players", nargs="+", metavar="SPEC",
                    help="player specs: random, expert[:rank=R], a run folder or weights file[:rank=R,greedy=true]")
     p.add_argument("--games", type=int, default=32, help="games per player (default 32)")
-    p.add_argument("--seed", type=int, default=0, help="evaluation seed, any integer 0..2^32-1 (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="evaluation seed, any integer 0..2^32-1 (default 0)")
     p.add_argument("--layouts", choices=LAYOUT_NAMES, default="random",
                    help="held-out random layouts (default) or the rack")
     p.add_argument("--max-shots", type=int, default=300, help="shot limit of a game (default 300)")
@@ -46,10 +50,6 @@ def run(args) -> int:
 
     if args.games < 1:
         raise UserError(f"--games must be at least 1, got {args.games}")
-    from ..configs import UINT32_MAX
-
-    if not 0 <= args.seed <= UINT32_MAX:
-        raise UserError(f"--seed must be an integer in 0..{UINT32_MAX}, got {args.seed}")
     if args.max_shots < 1:
         raise UserError(f"--max-shots must be at least 1, got {args.max_shots}")
     if not 1 <= args.num_envs <= 1024:

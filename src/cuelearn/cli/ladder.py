@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import seed
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("players", nargs="+", metavar="SPEC", help="player specs (at least two)")
     p.add_argument("--frames-per-pair", type=int, default=200, help="frames each pair plays (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
     p.add_argument("--out", required=True, help="folder of the ladder's results, ladder.json and ladder.png")
     p.add_argument("--workers", type=int, default=1, help="processes playing pairs (default 1; same results)")
     p.add_argument("--schedule", default="all",

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import seed
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("a", metavar="A", help="player A's spec (breaks the even frames)")
     p.add_argument("b", metavar="B", help="player B's spec")
     p.add_argument("--frames", type=int, default=64, help="frames to play (default 64)")
-    p.add_argument("--seed", type=int, default=0, help="the match's seed, 0..2^32-1 (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="the match's seed, 0..2^32-1 (default 0)")
     p.add_argument("--tables", type=int, default=16, help="frames played side by side, 1-1024 (default 16)")
     p.add_argument("--max-shots", type=int, default=300, help="shots of both players that end a frame (default 300)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -32,10 +34,6 @@ def check_common(args) -> None:
     """The checks ``match`` and ``ladder`` share (one sentence each)."""
     from cuelearn.cli.main import UserError
 
-    from ..configs import UINT32_MAX
-
-    if not 0 <= args.seed <= UINT32_MAX:
-        raise UserError(f"--seed must be an integer in 0..{UINT32_MAX}, got {args.seed}")
     if not 1 <= args.tables <= 1024:
         raise UserError(f"--tables must be in 1..1024, got {args.tables}")
     if not 1 <= args.max_shots <= 100_000:

@@ -27,7 +27,15 @@ first contact is not a red: in this game every object ball is red, so the
 white touched nothing), ``mean_reward``; per game: ``shots_to_clear`` (shots
 the game took; a game not cleared within ``max_shots`` counts as
 ``max_shots``, so with uncleared games it is a lower bound) and
-``cleared_rate``. Shots of one game are not independent, so the intervals
+``cleared_rate``; ``visits_to_clear`` (visits the game took, the player
+alone at the table; a lower bound as shots_to_clear); and two human-scale
+markers, ``one_visit_clear_rate`` and
+``two_visit_clear_rate``: the games cleared within the player's first visit
+(first two visits), a visit ending at a shot that pots no red or pots the
+white (the frame's visit rule, ``game.visit_continues``), the player alone
+at the table. With ``layouts="rack"`` the first is the break-and-run rate
+(FargoRate's marker: about 1% of games at 400, 10% at 500, 41% for
+professionals on a 7-ft table). Shots of one game are not independent, so the intervals
 come from a cluster (game-level) percentile bootstrap: games are resampled
 with replacement (2,000 resamples, seeded) and each rate recomputed as total
 events / total shots of the resample.
@@ -41,12 +49,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..agents.players import Player, Transition
-from ..game import LAYOUT_NAMES
+from ..game import LAYOUT_NAMES, visit_continues
 from .common import game_rng, layout_seed, make_vector_env
 
 __all__ = ["evaluate_player", "bootstrap_ci", "METRICS", "EvalResult", "format_table"]
 
-METRICS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate")
+METRICS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate",
+           "visits_to_clear", "one_visit_clear_rate", "two_visit_clear_rate")
 N_BOOT = 2000
 
 
@@ -104,7 +113,8 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
     rngs = [game_rng("eval-noise", seed, g) for g in range(n_tab)]  # table i: its game's generator
     per_game = {"shots": np.zeros(games, dtype=np.int64), "pots": np.zeros(games, dtype=np.int64),
                 "white": np.zeros(games, dtype=np.int64), "no_hit": np.zeros(games, dtype=np.int64),
-                "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool)}
+                "reward": np.zeros(games, dtype=np.float64), "cleared": np.zeros(games, dtype=bool),
+                "visits": np.ones(games, dtype=np.int64)}  # the visit in progress (1: the first)
     obs, _ = env.reset(seed=[layout_seed("eval-layouts", seed, g) for g in range(n_tab)])
     player.reset()
     game_of = np.arange(n_tab)  # game played on each table; -1: idle
@@ -134,6 +144,8 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                 per_game["white"][g] += int(bool(info["white_potted"][i]))
                 per_game["no_hit"][g] += int(not bool(info["hit_red"][i]))
                 per_game["reward"][g] += float(rewards[i])
+                if not done[i] and not visit_continues(len(info["potted"][i]), bool(info["white_potted"][i])):
+                    per_game["visits"][g] += 1
                 if done[i]:
                     per_game["cleared"][g] = bool(terms[i])
                     if bar is not None:
@@ -163,6 +175,9 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
         "mean_reward": bootstrap_ci(g["reward"], g["shots"], brng),
         "shots_to_clear": bootstrap_ci(g["shots"], None, brng),
         "cleared_rate": bootstrap_ci(g["cleared"].astype(float), None, brng),
+        "visits_to_clear": bootstrap_ci(g["visits"].astype(float), None, brng),
+        "one_visit_clear_rate": bootstrap_ci((g["cleared"] & (g["visits"] <= 1)).astype(float), None, brng),
+        "two_visit_clear_rate": bootstrap_ci((g["cleared"] & (g["visits"] <= 2)).astype(float), None, brng),
     }
     settings = player.describe()
     settings.update(games=int(games), seed=int(seed), layouts=layouts, max_shots=int(max_shots), tables=n_tab)
@@ -174,7 +189,8 @@ def format_table(results: list[EvalResult]) -> str:
     names = [r.player if len(r.player) <= 24 else "..." + r.player[-21:] for r in results]
     rows = [("metric",) + tuple(names)]
     fmt = {"pot_rate": "pct", "white_potted_rate": "pct", "no_hit_rate": "pct", "cleared_rate": "pct",
-           "mean_reward": "num", "shots_to_clear": "num"}
+           "mean_reward": "num", "shots_to_clear": "num", "visits_to_clear": "num", "one_visit_clear_rate": "pct",
+           "two_visit_clear_rate": "pct"}
     for m in METRICS:
         cells = []
         for r in results:
