@@ -10,7 +10,10 @@ from cuelearn.cli.main import main
 
 
 def _err(capsys) -> str:
+    """The one sentence on stderr (argparse's own refusals come after its usage lines)."""
     err = capsys.readouterr().err.strip().splitlines()
+    if err and err[0].startswith("usage:"):
+        err = [line for line in err if line.startswith("cuelearn")]
     assert len(err) == 1, err
     return err[0]
 

@@ -133,3 +133,37 @@ def test_deterministic_for_a_seed():
 def test_bad_input(args, kw, words):
     with pytest.raises(ValueError, match=words):
         fit_elo(args, n_boot=0, **kw)
+
+
+def test_steps_measure_neighbours_where_anchored_intervals_cannot():
+    """A chain (only neighbours play, 400 frames each) of 6 players 100 Elo
+    apart plus a twin of the top player. One step's standard error is about
+    18 Elo (400 frames at a 64% score); anchored at the bottom, the top's
+    interval holds the errors of 5 steps (half-width about 1.96 x 18 x
+    sqrt(5) = 79, its neighbour's 71), so the top two neighbours' intervals
+    overlap by some 50 Elo although they are 100 apart;
+    each step's own interval covers its true gap (150, or 0 for the twin)
+    and is about as narrow as one pair's frames allow."""
+    true = {f"p{k}": 100.0 * k for k in range(6)}
+    true["twin"] = true["p5"]
+    names = list(true)
+    pairs = [(names[k], names[k + 1]) for k in range(6)]
+    games = []
+    for (a, b), s in zip(pairs, range(6)):
+        games += synthetic({a: true[a], b: true[b]}, 400, seed=10 + s)
+    fit = fit_elo(games, names, anchor="p0", n_boot=400, seed=1)
+    steps = {(s["lower"], s["upper"]): s for s in fit.steps()}
+    assert len(steps) == 6
+    for s in steps.values():
+        want = true[s["upper"]] - true[s["lower"]]
+        assert s["ci95"][0] <= want <= s["ci95"][1], s
+        assert s["ci95"][0] <= s["gap"] <= s["ci95"][1]
+        assert s["ci95"][1] - s["ci95"][0] < 120, s  # one pair's 400 frames: about +-45 Elo
+    width = {n: fit.ci95[k, 1] - fit.ci95[k, 0] for k, n in enumerate(names)}
+    assert width["p5"] > 1.8 * width["p1"]
+    p4, p5 = fit.ci95[names.index("p4")], fit.ci95[names.index("p5")]
+    assert p4[1] > p5[0]  # the anchored intervals of neighbours 100 apart overlap
+    step45 = steps[("p4", "p5")]["ci95"]
+    assert step45[0] > 0  # the step's own interval separates them
+    assert "steps" in fit.to_json() and fit.to_json()["steps"] == fit.steps()
+    assert all(math.isnan(v) for s in fit_elo(games, names, n_boot=0).steps() for v in s["ci95"])

@@ -65,7 +65,12 @@ def run(args) -> int:
     print(f"ladder of {len(args.players)} players, {args.frames_per_pair} frames a pair (seed {args.seed}); "
           f"written to {args.out}/ladder.json and ladder.png")
     width = max(len(p["spec"]) for p in ladder["players"])
+    step = {s["upper"]: s for s in ladder.get("steps", [])}
     for p in ladder["players"]:
         lo, hi = p["ci95"]
-        print(f"  {p['spec']:<{width}}  Elo {p['elo']:7.1f}  [{lo:7.1f}, {hi:7.1f}]  {p['frames']} frames")
+        line = f"  {p['spec']:<{width}}  Elo {p['elo']:7.1f}  [{lo:7.1f}, {hi:7.1f}]  {p['frames']} frames"
+        if p["spec"] in step:
+            s = step[p["spec"]]
+            line += f"  step over the next: {s['gap']:+6.1f} [{s['ci95'][0]:+.1f}, {s['ci95'][1]:+.1f}]"
+        print(line)
     return 0

@@ -35,7 +35,11 @@ resampled with replacement (as many as it played; as a frame enters only by
 its result, this is a multinomial draw of the pair's wins, draws and losses),
 the ratings refitted, ``n_boot`` times, with a generator seeded by ``seed``:
 the same results and seed give the same intervals. The anchor's interval is
-[0, 0]: the others' say how far each lies from it. For orientation, the
+[0, 0]: the others' say how far each lies from it, so they widen along a
+chain of players away from the anchor (the errors of the steps add up) and
+say little about whether two neighbours differ. That is what ``steps``
+says: players in Elo order, each step's gap (upper minus lower) with the
+95 % interval of that difference over the same resamples. For orientation, the
 standard error of a difference from N frames near an even score is about
 350 / sqrt(N) Elo (200-400 frames per pair for +-20-25 Elo).
 """
@@ -82,6 +86,21 @@ class EloFit:
     method: str = ("maximum-likelihood Bradley-Terry, draws as half points, Elo scale 400 (Ordo/BayesElo); "
                    "prior virtual draws per pair; 95% percentile bootstrap over each pair's frames")
     extra: dict = field(default_factory=dict)
+    boots: np.ndarray | None = None  # (n_boot, K) resampled ratings
+
+    def steps(self) -> list[dict]:
+        """Neighbours in Elo order (weakest first): ``{"lower", "upper",
+        "gap", "ci95"}``, the gap's interval from the bootstrap (NaN without)."""
+        order = np.argsort(self.elo, kind="stable")
+        out = []
+        for lo, hi in zip(order[:-1].tolist(), order[1:].tolist()):
+            if self.boots is not None and len(self.boots):
+                ci = np.percentile(self.boots[:, hi] - self.boots[:, lo], [2.5, 97.5])
+            else:
+                ci = (math.nan, math.nan)
+            out.append({"lower": self.players[lo], "upper": self.players[hi],
+                        "gap": float(self.elo[hi] - self.elo[lo]), "ci95": [float(ci[0]), float(ci[1])]})
+        return out
 
     def rating(self, name: str) -> float:
         return float(self.elo[self.players.index(name)])
@@ -91,7 +110,7 @@ class EloFit:
             "players": [{"spec": p, "elo": float(self.elo[k]), "ci95": [float(self.ci95[k, 0]), float(self.ci95[k, 1])],
                          "frames": int(self.frames[k]), "score": float(self.score[k])}
                         for k, p in enumerate(self.players)],
-            "pairs": self.pairs, "anchor": self.anchor, "prior_draws": self.prior_draws, "n_boot": self.n_boot,
+            "steps": self.steps(), "pairs": self.pairs, "anchor": self.anchor, "prior_draws": self.prior_draws, "n_boot": self.n_boot,
             "seed": self.seed, "method": self.method,
         }
 
@@ -236,6 +255,7 @@ def fit_elo(games: Iterable[tuple[str, str, float]], players: Sequence[str] | No
             boots[b] = ratings(draws[b].astype(np.float64))
         ci = np.percentile(boots, [2.5, 97.5], axis=0).T
     else:
+        boots = None
         ci = np.full((K, 2), np.nan)
     pts = np.zeros(K)
     for (i, j), w in zip(zip(ii.tolist(), jj.tolist()), wdl):
@@ -245,4 +265,4 @@ def fit_elo(games: Iterable[tuple[str, str, float]], players: Sequence[str] | No
               "losses": int(w[2]), "score": float((w[0] + 0.5 * w[1]) / w.sum())}
              for (i, j), w in zip(zip(ii.tolist(), jj.tolist()), wdl)]
     return EloFit(players, elo, ci, frames.astype(np.int64), pts / frames, anchor, pairs, float(prior_draws),
-                  int(n_boot), int(seed))
+                  int(n_boot), int(seed), boots=boots)

@@ -25,6 +25,7 @@ Files in DIR
   of an uninterrupted run.
 * ``ladder.json`` (written atomically at the end): ``players`` (highest Elo
   first) ``[{"spec", "elo", "ci95": [lo, hi], "frames", "score"}, ...]``,
+  ``steps`` (neighbours in Elo order, each gap with its own 95 % interval),
   ``pairs`` (wins/draws/losses, score, mean points and shots per frame of
   each pair), ``anchor``, ``method``, ``args``.
 * ``ladder.png``: Elo with its 95 % interval per player.
