@@ -1,11 +1,12 @@
 """Two-player match throughput: frames (and shots) per second of ``play_match``.
 
-    .venv/bin/python bench/bench_match.py [--a expert:5] [--b random] [--frames 64] [--tables 1,16,64]
+    .venv/bin/python bench/bench_match.py [--a planner:rank=1] [--b random] [--frames 64] [--tables 1,16,64]
                                           [--rounds 3] [--seed 0] [--json out.json]
 
-Players: ``random``, ``expert`` or ``expert:RANK`` (the paper's expert with a
-rank's spread, tournament-noise units), or a trained network's run folder /
-weights file (played as ``cuelearn evaluate`` plays it). Each configuration
+Players: any two specs of the one loader (``random``, ``expert:rank=5``,
+``planner:rank=1``, ``taught``, a run folder). The issue's anchor: ``cuelearn
+match planner:rank=1 random --frames 64`` (16 tables) in under a minute on
+the 2-core machine. Each configuration
 plays the same frames (``--frames`` frames of the match seeded ``--seed``:
 the results are identical whatever the number of tables, which the script
 checks), after a warm-up match that loads the numba cache; the
@@ -22,17 +23,9 @@ import platform
 import time
 
 
-def make(spec: str):
-    from cuelearn.experiments.evaluate import make_player
-
-    if spec.startswith("expert:"):
-        return make_player("expert", rank=float(spec.split(":", 1)[1]))[0]
-    return make_player(spec)[0]
-
-
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--a", default="expert:5")
+    ap.add_argument("--a", default="planner:rank=1")
     ap.add_argument("--b", default="random")
     ap.add_argument("--frames", type=int, default=64)
     ap.add_argument("--tables", default="1,16,64")
@@ -40,9 +33,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
+    from cuelearn.agents import load_player
     from cuelearn.experiments.match import play_match
 
-    a, b = make(args.a), make(args.b)
+    a, b = load_player(args.a), load_player(args.b)
     tables = [int(t) for t in args.tables.split(",")]
     play_match(a, b, frames=4, seed=10 ** 6, tables=4, max_shots=30)  # warm-up (numba cache, encodings)
     best: dict[int, float] = {}
@@ -66,7 +60,7 @@ def main(argv=None) -> dict:
                         "shots_per_s": round(shots / best[n], 1)} for n in tables],
            "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}}
     print(f"{args.a} v {args.b}: {args.frames} frames, {shots} shots; A: {summary[0]} won, {summary[1]} drawn, "
-          f"{summary[2]} lost (score {summary[3]:.3f})")
+          f"{summary[2]} lost (score {summary[3]:.3f}); anchor: under 60 s for 64 frames")
     for r in out["results"]:
         print(f"  tables {r['tables']:>4}: {r['seconds']:7.2f} s  {r['frames_per_s']:8.2f} frames/s  "
               f"{r['shots_per_s']:9.1f} shots/s")

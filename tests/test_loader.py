@@ -176,3 +176,48 @@ def test_the_shipped_taught_player_loads_with_network_keys():
         load_player("taught:depth=2")
     with pytest.raises(SpecError, match="does not learn"):
         load_player("taught", learn=True)
+
+
+# ----------------------------------------------------------------- adaptive
+
+
+def _tiny_ladder(path, players):
+    path.write_text(json.dumps({"players": [{"spec": s, "elo": e, "ci95": [e, e], "frames": 1} for s, e in players]}))
+    return path
+
+
+def test_adaptive_spec_builds_the_ladders_ranks(tmp_path):
+    lad = _tiny_ladder(tmp_path / "ladder.json", [("expert:rank=1", 300.0), ("random", 0.0), ("expert:rank=30", 150.0)])
+    ad = load_player(f"adaptive:ladder={lad},start=0,k_factor=16")
+    assert [n for n, _, _ in ad.ranks] == ["random", "expert:rank=30", "expert:rank=1"]  # weakest first
+    assert isinstance(ad.ranks[0][1], RandomPlayer) and isinstance(ad.ranks[2][1], ExpertPlayer)
+    assert ad.ranks[2][1].rank == 1.0
+    assert ad.rank_name == "random" and ad.estimate == 0.0 and ad.k_factor == 16.0
+    assert load_player(f"adaptive:ladder={tmp_path}").rank_name == "expert:rank=30"  # a folder; the middle rank
+    assert ad.name == f"adaptive:ladder={lad},start=0,k_factor=16"
+
+
+def test_the_shipped_ladder_loads_as_adaptive():
+    from cuelearn.agents.adaptive import SHIPPED_LADDER, read_ladder
+
+    ranks = read_ladder()["players"]
+    assert SHIPPED_LADDER.is_file() and len(ranks) >= 8
+    ad = load_player("adaptive")
+    assert len(ad.ranks) == len(ranks)
+    assert [e for _, _, e in ad.ranks] == sorted(q["elo"] for q in ranks)
+    assert ad.rank == len(ranks) // 2
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda d: "adaptive:start=99", "start rank"),
+    (lambda d: "adaptive:k_factor=0", "k_factor"),
+    (lambda d: f"adaptive:ladder={d / 'none.json'}", "not a readable ladder.json"),
+    (lambda d: f"adaptive:ladder={_tiny_ladder(d / 'l.json', [('nobody', 0.0)])}", "unknown player 'nobody'"),
+    (lambda d: f"adaptive:ladder={_tiny_ladder(d / 'l.json', [('adaptive', 0.0)])}", "fixed player"),
+    (lambda d: (d / "bad.json").write_text('{"players": [{"spec": 1}]}') and f"adaptive:ladder={d / 'bad.json'}",
+     "each with a spec and a numeric elo"),
+])
+def test_adaptive_spec_refusals_are_one_sentence(make, words, tmp_path):
+    with pytest.raises(SpecError) as info:
+        load_player(make(tmp_path))
+    assert words in str(info.value) and "\n" not in str(info.value)

@@ -1,8 +1,9 @@
 """An opponent that adapts to its opponent: it keeps an Elo estimate of the
 player it faces and plays the ladder rank that should give an even frame.
 
-Given ladder ranks as ``(name, Player, elo)`` triples (``experiments.ladder
-.ladder_ranks`` reads them from a ladder), the adaptive player:
+Given ladder ranks as ``(name, Player, elo)`` triples (``ladder_ranks``
+reads them from a ladder.json, by default the measured ladder shipped with
+the package, ``data/ladder.json``: docs/ranks.md), the adaptive player:
 
 1. starts with the estimate = the Elo of the start rank (``start``: a rank's
    index in Elo order, weakest 0, or its name; default the middle rank) and
@@ -37,8 +38,11 @@ player's ``action`` encoding when the rank's differs.
 
 from __future__ import annotations
 
+import json
 import math
-from typing import Sequence
+import os
+from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -46,9 +50,47 @@ from ..encodings import decode_actions, encode_shots
 from .players import Player
 from .rating import expected_score
 
-__all__ = ["AdaptivePlayer", "DEFAULT_K"]
+__all__ = ["AdaptivePlayer", "DEFAULT_K", "LADDER_FILE", "SHIPPED_LADDER", "read_ladder", "ladder_ranks"]
 
 DEFAULT_K = 64.0  # Elo per frame
+LADDER_FILE = "ladder.json"  # what ``cuelearn ladder`` writes in its folder
+SHIPPED_LADDER = Path(__file__).resolve().parents[1] / "data" / LADDER_FILE  # docs/ranks.md's ladder
+
+
+def read_ladder(ladder: dict | str | os.PathLike | None = None) -> dict:
+    """A ladder.json's content: ``ladder`` itself (a dict), a file, a folder
+    holding ladder.json, or (None) the shipped ladder. A file that is not a
+    ladder raises ValueError with one sentence."""
+    if isinstance(ladder, dict):
+        data = ladder
+    else:
+        p = SHIPPED_LADDER if ladder is None else Path(ladder)
+        if p.is_dir():
+            p = p / LADDER_FILE
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise ValueError(f"{p} is not a readable ladder.json ({type(exc).__name__})") from None
+    players = data.get("players") if isinstance(data, dict) else None
+    if not isinstance(players, list) or not players or not all(
+            isinstance(q, dict) and isinstance(q.get("spec"), str) and isinstance(q.get("elo"), (int, float))
+            for q in players):
+        raise ValueError("a ladder needs a list of players, each with a spec and a numeric elo")
+    return data
+
+
+def ladder_ranks(ladder: dict | str | os.PathLike | None, load: Callable[[str], Player]
+                 ) -> list[tuple[str, Player, float]]:
+    """The ladder's players as (spec, Player, Elo) triples, weakest first
+    (what :class:`AdaptivePlayer` takes), each built by ``load(spec)``;
+    ``ladder`` as :func:`read_ladder` takes it."""
+    ps = sorted(read_ladder(ladder)["players"], key=lambda q: q["elo"])
+    out = []
+    for q in ps:
+        if not math.isfinite(q["elo"]):
+            raise ValueError(f"player {q['spec']!r} has no finite Elo in the ladder")
+        out.append((q["spec"], load(q["spec"]), float(q["elo"])))
+    return out
 
 
 class AdaptivePlayer(Player):

@@ -6,13 +6,14 @@ Spec grammar (the same on every command line: ``evaluate``, ``player-node``,
     NAME_OR_PATH[:key=value[,key=value...]]
 
 * ``NAME`` is a player of ``PLAYERS`` (``random``, ``expert``, ``planner``,
-  ``taught``: the network shipped in the package), ``PATH`` a run folder or a
-  weights file from ``cuelearn train``;
+  ``taught``: the network shipped in the package, ``adaptive``: the ladder
+  rank nearest its opponent's level), ``PATH`` a run folder or a weights
+  file from ``cuelearn train``;
 * the keys are the fields of that player's spec config (``spec_keys(name)``),
   the values typed as text (``rank=2``, ``greedy=true``).
 
 Examples: ``random``, ``expert:rank=1``, ``planner:rank=2,spin=true``, ``runs/neg``,
-``runs/neg:rank=2,greedy=true``.
+``runs/neg:rank=2,greedy=true``, ``adaptive:start=0,k_factor=32``.
 A path that itself contains ``:key=value`` is read as a path when it exists.
 An unknown name, a missing folder, a bad key or value raises ``SpecError``
 (one sentence; the commands exit 2 with it).
@@ -28,7 +29,8 @@ from ..configs import ConfigError, from_dict, leaf_overrides, leaves, option, pa
 from .config import ExpertSection
 from .players import ExpertPlayer, Player, RandomPlayer
 
-__all__ = ["SpecError", "PLAYERS", "parse_spec", "load_player", "spec_keys", "NetworkSpec", "ExpertSpec"]
+__all__ = ["SpecError", "PLAYERS", "parse_spec", "load_player", "spec_keys", "NetworkSpec", "ExpertSpec",
+           "AdaptiveSpec"]
 
 
 class SpecError(ValueError):
@@ -66,6 +68,20 @@ class NetworkSpec:
         validate(self)
 
 
+@dataclass
+class AdaptiveSpec:
+    """The adaptive opponent over a measured ladder (``agents.adaptive``)."""
+
+    start: int | None = option(None, "the start rank: its index in the ladder, weakest 0 (default: the middle rank)",
+                               lo=0, hi=1000)
+    k_factor: float = option(64.0, "Elo per frame of the rating update", lo=0.0, lo_open=True, hi=1000.0)
+    ladder: str = option("", "a ladder.json, or the folder of one, whose ranks it plays (default: the shipped "
+                             "ladder, docs/ranks.md)")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
 def _random(cfg: RandomSpec, **_) -> Player:
     return RandomPlayer()
 
@@ -97,6 +113,18 @@ def _shipped_network(name: str):
     return build
 
 
+def _adaptive(cfg: AdaptiveSpec, **context) -> Player:
+    from .adaptive import AdaptivePlayer, ladder_ranks
+
+    try:
+        ranks = ladder_ranks(cfg.ladder or None, lambda spec: load_player(spec, **context))
+        if any(getattr(p, "frame_over", None) is not None for _, p, _ in ranks):
+            raise ValueError("a ladder rank must be a fixed player, not another adaptive one")
+        return AdaptivePlayer(ranks, start=cfg.start, k_factor=cfg.k_factor)
+    except ValueError as exc:  # SpecError is one
+        raise SpecError(f"the adaptive player cannot be built: {str(exc).splitlines()[0]}") from None
+
+
 def _planner_spec():
     from .planner import PlannerConfig
 
@@ -110,6 +138,7 @@ PLAYERS: dict[str, tuple[Any, Callable[..., Player]]] = {
     "expert": (ExpertSpec, _expert),
     "planner": (_planner_spec, _planner),
     "taught": (lambda: NetworkSpec, _shipped_network("taught")),
+    "adaptive": (AdaptiveSpec, _adaptive),
 }
 
 

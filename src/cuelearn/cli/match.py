@@ -1,6 +1,6 @@
 """``cuelearn match``: two players play frames of the two-player game.
 
-    cuelearn match A B --frames N --seed S [--tables T] [--json]
+    cuelearn match A B --frames N --seed S [--tables T] [--state FILE] [--json]
 
 A and B are player specs of the one loader (docs/players.md). Frames run side
 by side on ``--tables`` tables; frame k is broken by A when k is even. Prints
@@ -9,6 +9,13 @@ frames), the mean points per frame of each and the shots per frame; with
 ``--json`` one object ``{"a", "b", "frames", "wins", "draws", "losses",
 "score": {"mean", "ci95"}, "points_a", "points_b", "shots_per_frame", ...}``
 (wins, draws and losses are A's; ``--records`` adds one record per frame).
+
+``--state FILE`` keeps the adaptive players' state (``adaptive``: its
+estimate of its opponent's Elo, the rank in play, the frames seen): read
+when FILE exists, written atomically after every frame, so a match run
+again goes on from the level found (a person's level survives a restart).
+With ``--tables 1`` the adaptive player re-rates after every frame; with T
+tables a frame starts knowing only the frames finished before it.
 """
 
 from __future__ import annotations
@@ -25,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=seed, default=0, help="the match's seed, 0..2^32-1 (default 0)")
     p.add_argument("--tables", type=int, default=16, help="frames played side by side, 1-1024 (default 16)")
     p.add_argument("--max-shots", type=int, default=300, help="shots of both players that end a frame (default 300)")
+    p.add_argument("--state", metavar="FILE", default=None,
+                   help="the adaptive players' state (JSON): read when the file exists, written after every frame")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--records", action="store_true", help="with --json: one record per frame as well")
     p.add_argument("--no-progress", action="store_true")
@@ -52,6 +61,43 @@ def load_all(specs):
         raise UserError(str(exc)) from None
 
 
+def _state_keeper(path: str, sides: dict):
+    """Load the adaptive sides' state from ``path`` (when it exists) and
+    return the ``on_frames`` callback that writes it back after frames end."""
+    import json
+    from pathlib import Path
+
+    from cuelearn.cli.main import UserError
+
+    from ..agents.checkpoint import atomic_write_json
+
+    adaptive = {k: p for k, p in sides.items() if callable(getattr(p, "frame_over", None))
+                and callable(getattr(p, "state_dict", None))}
+    if not adaptive:
+        raise UserError("--state keeps an adaptive player's level, and neither player is adaptive")
+    file = Path(path)
+    if file.is_dir():
+        raise UserError(f"--state {path} is a folder, not a file")
+    if file.exists():
+        try:
+            saved = json.loads(file.read_text(encoding="utf-8"))
+            if not isinstance(saved, dict):
+                raise ValueError("not an object of states by side")
+            for k, p in adaptive.items():
+                if k in saved:
+                    p.load_state_dict(saved[k])
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+            raise UserError(f"--state {path} is not this match's adaptive state ({str(exc).splitlines()[0] or type(exc).__name__})") from None
+
+    def save(_records) -> None:
+        atomic_write_json(file, {k: p.state_dict() for k, p in adaptive.items()})
+    try:
+        save(None)  # the file is writable before a frame is played
+    except OSError as exc:
+        raise UserError(f"--state {path} cannot be written ({exc.strerror or type(exc).__name__})") from None
+    return save
+
+
 def run(args) -> int:
     import json
 
@@ -63,8 +109,9 @@ def run(args) -> int:
     if args.frames < 1:
         raise UserError(f"--frames must be at least 1, got {args.frames}")
     a, b = load_all([args.a, args.b])
+    save = None if args.state is None else _state_keeper(args.state, {"a": a, "b": b})
     res = play_match(a, b, frames=args.frames, seed=args.seed, tables=args.tables, max_shots=args.max_shots,
-                     name_a=args.a, name_b=args.b, progress=not (args.no_progress or args.json))
+                     name_a=args.a, name_b=args.b, on_frames=save, progress=not (args.no_progress or args.json))
     if args.json:
         print(json.dumps(res.to_json(records=args.records), sort_keys=True))
         return 0

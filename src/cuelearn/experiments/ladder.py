@@ -52,6 +52,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..agents.adaptive import LADDER_FILE, ladder_ranks
 from ..agents.checkpoint import atomic_write_json
 from ..agents.players import Player
 from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
@@ -63,7 +64,6 @@ __all__ = ["run_ladder", "schedule_pairs", "pair_seed", "read_results", "ladder_
 
 ARGS_FILE = "ladder-args.json"
 RESULTS_FILE = "results.jsonl"
-LADDER_FILE = "ladder.json"
 PLOT_FILE = "ladder.png"
 FORMAT = 1
 
@@ -388,21 +388,3 @@ def plot_ladder(ladder: dict, path: str | os.PathLike) -> None:
     fig.savefig(tmp, dpi=120)
     plt.close(fig)
     os.replace(tmp, p)
-
-
-def ladder_ranks(ladder: dict | str | os.PathLike, load: Callable[[str], Player]) -> list[tuple[str, Player, float]]:
-    """The ladder's players as (name, Player, Elo) triples, weakest first (what
-    ``agents.adaptive.AdaptivePlayer`` takes); ``ladder``: ladder.json's content
-    or its path (a folder: its ladder.json)."""
-    if not isinstance(ladder, dict):
-        p = Path(ladder)
-        if p.is_dir():
-            p = p / LADDER_FILE
-        ladder = json.loads(p.read_text())
-    ps = sorted(ladder["players"], key=lambda q: q["elo"])
-    out = []
-    for q in ps:
-        if not math.isfinite(q["elo"]):
-            raise ValueError(f"player {q['spec']!r} has no finite Elo in the ladder")
-        out.append((q["spec"], load(q["spec"]), float(q["elo"])))
-    return out
