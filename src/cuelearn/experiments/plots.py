@@ -26,6 +26,19 @@ def _plt():
     return plt
 
 
+def _save(fig, path, title: str = "") -> Path:
+    """Title (above every panel), lay out, write ``path`` as PNG and free the figure."""
+    import matplotlib.pyplot as plt
+
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def moving_average(x, window: int) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     if x.size == 0:
@@ -68,13 +81,7 @@ def learning_curve(shots: list[dict], path, title: str = "", window: int = 500) 
     ax[1].set_ylabel(f"% of shots (moving mean, {window} shots)")
     ax[1].set_ylim(0, 100)
     ax[1].legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def games_by_table(games: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,11 +121,7 @@ def fig4(games: list[dict], path, title: str = "", max_shots: int | None = None)
     ax.set_ylabel("shots to finish the game")
     ax.set_ylim(bottom=0)
     ax.set_title(title or "Games played vs time to finish a game (cf. the paper's Fig. 4)", fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def compare_curves(series: dict[str, list[dict]], path, column: str = "reward", window: int = 500,
@@ -133,11 +136,7 @@ def compare_curves(series: dict[str, list[dict]], path, column: str = "reward", 
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_run(run_dir, window: int | None = None) -> list[Path]:
@@ -183,13 +182,7 @@ def plot_curves(series: dict[str, list[dict]], path, title: str = "") -> Path:
         a.legend(fontsize=8)
     ax[0].set_ylim(0, 100)
     ax[1].set_ylim(bottom=0)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_rank_curve(rows: list[dict], path, title: str = "") -> Path:
@@ -211,11 +204,5 @@ def plot_rank_curve(rows: list[dict], path, title: str = "") -> Path:
         a.set_xlabel("rank (execution noise, tournament units)")
         a.set_ylabel(label)
         a.set_ylim(bottom=0)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
