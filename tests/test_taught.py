@@ -118,3 +118,15 @@ def test_resume_after_a_kill_restores_a_taught_run_exactly(tmp_path):
         assert filecmp.cmp(tmp_path / "ref" / name, tmp_path / "run" / name, shallow=False), name
     shots = read_csv(tmp_path / "run" / "shots.csv")
     assert any(s["target"] == "expert" for s in shots) and any(s["target"] == "played" for s in shots)
+
+
+def test_lookahead_with_no_candidate_on_any_table():
+    """A batch in which no table has a candidate shot (a ladder's frames met
+    one: a batch of one table, its reds all blocked) must fall through to the
+    caller's fallback, not fail in the simulation of no shot."""
+    from cuelearn.agents import load_player
+
+    player = load_player("taught")
+    order = np.full((2, 6), -1)
+    got = player.features.first_safe(None, order, None, None, None, 6.0, 0.01)
+    np.testing.assert_array_equal(got, [-1, -1])

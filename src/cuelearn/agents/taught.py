@@ -128,6 +128,8 @@ class CandidateFeatures:
         c = order[tab, slot]
         turn = np.array([0.0, spread, -spread])
         n = tab.size
+        if n == 0:  # no table has a candidate: nothing to check
+            return order[:, 0].copy()
         strikes = np.zeros((n, 3, 5))
         strikes[:, :, 0] = (power[tab, c] * max_speed)[:, None]
         strikes[:, :, 1] = np.degrees(angle[tab, c][:, None] + turn[None, :]) % 360.0
