@@ -93,3 +93,33 @@ def test_a_ladder_of_nearest_pairs_plays_only_those(tmp_path, capsys):
     assert main(["ladder", "random", "expert", "--out", str(tmp_path / "x"), "--schedule", "nearest:0"]) == 2
     assert "schedule must be 'all' or 'nearest:K'" in _err(capsys)
 
+
+
+def test_match_state_keeps_the_adaptive_level_across_runs(tmp_path, capsys):
+    """``--state``: the adaptive side's level is read back on the next run and
+    goes on from there (a person's level survives a restart)."""
+    lad = tmp_path / "ladder.json"
+    lad.write_text(json.dumps({"players": [{"spec": "random", "elo": 0.0}, {"spec": "expert:rank=30", "elo": 150.0},
+                                           {"spec": "expert:rank=1", "elo": 300.0}]}))
+    state = tmp_path / "state.json"
+    args = ["match", f"adaptive:ladder={lad},start=2", "random", "--frames", "3", "--tables", "1", "--max-shots", "40",
+            "--state", str(state), "--json"]
+    assert main(args) == 0
+    capsys.readouterr()
+    first = json.loads(state.read_text())["a"]
+    assert first["frames"] == 3 and len(first["history"]) == 3
+    assert main(args + ["--seed", "1"]) == 0
+    second = json.loads(state.read_text())["a"]
+    assert second["frames"] == 6 and second["history"][:3] == first["history"]
+    # a state of other ranks, a file that is no state, or no adaptive side: one sentence, exit 2, file untouched
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"a": {**first, "ranks": [["x", 0.0]]}}))
+    for bad, words in [(["--state", str(other)], "not this match's adaptive state"),
+                       (["--state", str(tmp_path)], "is a folder")]:
+        capsys.readouterr()
+        assert main(args[:-3] + bad) == 2
+        assert words in _err(capsys)
+    capsys.readouterr()
+    assert main(["match", "random", "random", "--frames", "1", "--state", str(state)]) == 2
+    assert "neither player is adaptive" in _err(capsys)
+    assert json.loads(state.read_text())["a"] == second

@@ -306,11 +306,19 @@ def test_two_clients_play_independent_games(server):
         b.close()
 
 
+def _start_rank():
+    """The adaptive opponent's start: the shipped ladder's second-weakest rank (spec, Elo)."""
+    from cuelearn.agents.adaptive import read_ladder
+
+    q = sorted(read_ladder()["players"], key=lambda p: p["elo"])[1]
+    return q["spec"], q["elo"]
+
+
 def test_the_adaptive_opponent_rates_each_player_name(server):
     c = Client(server.ws_url)
     try:
         first = c.new_game("adaptive", seed=3, player="ann")[-1]
-        assert first["ai"]["playing"] == "expert:rank=300" and first["ai"]["frames"] == 0
+        assert first["ai"]["playing"] == _start_rank()[0] and first["ai"]["frames"] == 0
         msgs = c.shot(0.3, math.pi / 2)
         assert any(m["type"] == "shot" and m["by"] == "ai" for m in msgs)
     finally:
@@ -329,19 +337,20 @@ def _finish(session):
 def test_adaptive_ratings_are_kept_per_player_name_and_survive_a_restart(tmp_path):
     from cuelearn.play.hub import Hub
 
+    spec, elo = _start_rank()
     hub = Hub(tmp_path / "data", max_shots=6)  # 6-shot frames: the end comes quickly
     try:
         s = hub.new_game("adaptive", seed=1, player="ann")
         start = s.state_message()["ai"]
-        assert start == {"playing": "expert:rank=300", "estimate": 151.0, "frames": 0, "next": "expert:rank=300"}
+        assert start == {"playing": spec, "estimate": round(elo, 1), "frames": 0, "next": spec}
         _finish(s)
         end = s.state_message()
-        assert end["over"] and end["winner"] == "ai"  # the expert beats a player who only taps the white
-        assert end["ai"]["frames"] == 1 and end["ai"]["estimate"] < 151.0  # ann is rated down
+        assert end["over"] and end["winner"] == "ai"  # a player who aims beats one who only taps the white
+        assert end["ai"]["frames"] == 1 and end["ai"]["estimate"] < elo  # ann is rated down
         saved = json.loads((tmp_path / "data" / "adaptive.json").read_text())
         assert set(saved) == {"ann"} and saved["ann"]["frames"] == 1
         b = hub.new_game("adaptive", seed=1, player="bob")  # another name starts from the start rank
-        assert b.state_message()["ai"]["frames"] == 0 and b.state_message()["ai"]["estimate"] == 151.0
+        assert b.state_message()["ai"]["frames"] == 0 and b.state_message()["ai"]["estimate"] == round(elo, 1)
         hub.drop(b)  # an abandoned frame counts for nothing
         assert json.loads((tmp_path / "data" / "adaptive.json").read_text()).keys() == {"ann"}
         estimate = end["ai"]["estimate"]
@@ -353,7 +362,7 @@ def test_adaptive_ratings_are_kept_per_player_name_and_survive_a_restart(tmp_pat
         assert s.state_message()["ai"]["frames"] == 1 and s.state_message()["ai"]["estimate"] == estimate
         rec = [json.loads(line) for line in (tmp_path / "data" / "frames.jsonl").read_text().splitlines()]
         assert len(rec) == 1 and rec[0]["player"] == "ann" and rec[0]["opponent"] == "adaptive"
-        assert rec[0]["ai"]["playing"] == "expert:rank=300" and rec[0]["ended"] == "shot limit"
+        assert rec[0]["ai"]["playing"] == spec and rec[0]["ended"] == "shot limit"
     finally:
         hub.close()
 

@@ -6,7 +6,7 @@ are the whole game (``protocol``: the one place that reads and writes them;
 docs/play.md). Each connection plays two-player frames of ``game.frame``
 (``session.GameSession``: the human is player A, the AI player B) against an
 opponent of ``opponents.Hub``: any loader spec on offer, the ``adaptive``
-opponent (an ``agents.AdaptivePlayer`` per player name, over a provisional
+opponent (an ``agents.AdaptivePlayer`` per player name, over the shipped
 ladder) or the ``learner``, a network that goes on learning while it plays
 (``learner.LearnerStore``: its weights and checkpoint in the data folder,
 written after every shot it learns from).

@@ -15,10 +15,10 @@ or that it was abandoned (``abandon``: a closed tab or a new game).
   at its end.
 * ``LearnerOpponent``: the shared learning network (``learner.LearnerStore``).
 
-The adaptive opponent's ladder, until a measured ladder of these players
-ships, is ``PROVISIONAL_LADDER``: the random player and the expert at five
-noise levels, with the Elo that docs/ladder.md measured for them (6,000
-frames, "A measured ladder: the expert at six noise levels").
+The adaptive opponent's ranks are the measured ladder shipped with the
+package (``agents.adaptive.SHIPPED_LADDER``, docs/ranks.md), starting at
+``ADAPTIVE_START``: the second-weakest rank (a person starts low and climbs;
+the random player is below anyone who aims).
 """
 
 from __future__ import annotations
@@ -31,34 +31,24 @@ from typing import Any
 import numpy as np
 
 from ..agents import PLAYERS, Player, SpecError, Transition, load_player, parse_spec
-from ..agents.adaptive import AdaptivePlayer
+from ..agents.adaptive import AdaptivePlayer, ladder_ranks
 from ..agents.checkpoint import atomic_write_json
 from ..encodings import encode_shots
 
 __all__ = ["Opponent", "PlayerOpponent", "AdaptiveOpponent", "LearnerOpponent", "AdaptiveStore",
-           "PROVISIONAL_LADDER", "ADAPTIVE_START", "CANDIDATES", "offered_opponents"]
+           "ADAPTIVE_START", "CANDIDATES", "offered_opponents"]
 
-# (spec, Elo): docs/ladder.md's measured table ("expert:R" there is the spec "expert:rank=R" here)
-PROVISIONAL_LADDER: tuple[tuple[str, float], ...] = (
-    ("random", 0.0),
-    ("expert:rank=300", 151.0),
-    ("expert:rank=10", 223.0),
-    ("expert:rank=0", 254.0),
-    ("expert:rank=100", 328.0),
-    ("expert:rank=30", 354.0),
-)
-ADAPTIVE_START = "expert:rank=300"  # the weakest expert: a person starts low and climbs
+ADAPTIVE_START = 1  # index into the ladder's ranks, weakest 0
 
 # what the chooser offers, in order, when each loads: (spec, label)
 CANDIDATES: tuple[tuple[str, str], ...] = (
     ("adaptive", "Adaptive: plays the ladder rank nearest your level"),
     ("learner", "Learner: a network that learns while it plays you"),
-    ("planner:rank=1", "Planner, rank 1"),
-    ("expert:rank=300", "Expert, rank 300 (very noisy)"),
-    ("expert:rank=30", "Expert, rank 30"),
-    ("expert:rank=10", "Expert, rank 10"),
-    ("expert:rank=1", "Expert, rank 1"),
-    ("expert:rank=0", "Expert, rank 0 (noiseless)"),
+    ("planner:rank=1", "Planner, rank 1 (the ladder's strongest)"),
+    ("planner:rank=8", "Planner, rank 8"),
+    ("taught", "Taught: the network the planner taught"),
+    ("planner:rank=32", "Planner, rank 32"),
+    ("expert:rank=1", "The paper's expert, rank 1"),
     ("random", "Random"),
 )
 SPECIAL = ("adaptive", "learner")
@@ -128,16 +118,17 @@ class PlayerOpponent(Opponent):
 
 
 class AdaptiveStore:
-    """One ``AdaptivePlayer`` per player name over ``ranks`` ((spec, Elo)),
+    """One ``AdaptivePlayer`` per player name over the ranks of ``ladder`` (a
+    ladder.json, its folder or its content; default the shipped ladder),
     their states in ``path`` (JSON ``{name: state_dict}``, atomic writes).
 
     Raises ``ValueError`` (one sentence) when ``path`` is not such a file.
     """
 
-    def __init__(self, path, ranks=PROVISIONAL_LADDER, start: str = ADAPTIVE_START) -> None:
+    def __init__(self, path, ladder=None, start: int | str = ADAPTIVE_START) -> None:
         self.path = Path(path)
-        self.ranks = [(spec, load_player(spec), float(elo)) for spec, elo in ranks]
-        self.start = start
+        self.ranks = ladder_ranks(ladder, load_player)
+        self.start = start if isinstance(start, str) else min(int(start), len(self.ranks) - 1)
         self.players: dict[str, AdaptivePlayer] = {}
         self.saved: dict[str, dict] = {}
         if self.path.exists():
