@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cuelearn.agents.checkpoint import load_weights
+from cuelearn.agents.checkpoint import load_weights, read_weights
 from cuelearn.agents import load_player
 from cuelearn.experiments.evaluate import evaluate_player
 from cuelearn.experiments.report import read_csv
@@ -170,9 +170,9 @@ def test_run_folder_logs_and_plots(ci_run):
 
 
 def _weights_equal(a, b) -> bool:
-    la, _ = load_weights(a)
-    lb, _ = load_weights(b)
-    ta, tb = la.tensors(), lb.tensors()
+    """The same tensors in both weights files, whatever kind of network wrote them."""
+    ta, _ = read_weights(a)
+    tb, _ = read_weights(b)
     return ta.keys() == tb.keys() and all(np.array_equal(ta[k], tb[k]) for k in ta)
 
 

@@ -38,9 +38,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..configs import from_dict, to_dict
+from ..configs import ConfigError, from_dict, to_dict
 from ..encodings import Balls, encode_shots
-from .config import NetworkPlayerConfig
+from .config import NetworkPlayerConfig, NetworkSection
 from .network_player import NetworkPlayer
 from .noise import SIGMA_PHI
 from .players import Transition
@@ -186,6 +186,15 @@ class CandidateNetConfig:
     seed: int = 0
     activation: str = "tanh"
     kind: str = "candidates"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if self.n_features != N_FEATURES or self.kind != "candidates":
+            raise ConfigError(f"a candidate scorer has {N_FEATURES} features and kind 'candidates', got "
+                             f"{self.n_features!r} and {self.kind!r}")
+        # the bounds of hidden, learning_rate and activation are the player config's, checked there
+        NetworkSection(kind="candidates", hidden=self.hidden, learning_rate=self.learning_rate,
+                       activation=self.activation)
 
     def to_dict(self) -> dict:
         return to_dict(self)
