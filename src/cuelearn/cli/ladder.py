@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import argparse
 
+from .arguments import seed
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("players", nargs="+", metavar="SPEC", help="player specs (at least two)")
     p.add_argument("--frames-per-pair", type=int, default=200, help="frames each pair plays (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="the ladder's seed, 0..2^32-1 (default 0)")
     p.add_argument("--out", required=True, help="folder of the ladder's results, ladder.json and ladder.png")
     p.add_argument("--workers", type=int, default=1, help="processes playing pairs (default 1; same results)")
     p.add_argument("--schedule", default="all",
@@ -88,7 +90,12 @@ def run(args) -> int:
     print(f"ladder of {len(args.players)} players, {args.frames_per_pair} frames a pair (seed {args.seed}); "
           f"written to {args.out}/ladder.json and ladder.png")
     width = max(len(p["spec"]) for p in ladder["players"])
+    step = {s["upper"]: s for s in ladder.get("steps", [])}
     for p in ladder["players"]:
         lo, hi = p["ci95"]
-        print(f"  {p['spec']:<{width}}  Elo {p['elo']:7.1f}  [{lo:7.1f}, {hi:7.1f}]  {p['frames']} frames")
+        line = f"  {p['spec']:<{width}}  Elo {p['elo']:7.1f}  [{lo:7.1f}, {hi:7.1f}]  {p['frames']} frames"
+        if p["spec"] in step:
+            s = step[p["spec"]]
+            line += f"  step over the next: {s['gap']:+6.1f} [{s['ci95'][0]:+.1f}, {s['ci95'][1]:+.1f}]"
+        print(line)
     return 0

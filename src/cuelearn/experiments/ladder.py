@@ -25,6 +25,7 @@ Files in DIR
   of an uninterrupted run.
 * ``ladder.json`` (written atomically at the end): ``players`` (highest Elo
   first) ``[{"spec", "elo", "ci95": [lo, hi], "frames", "score"}, ...]``,
+  ``steps`` (neighbours in Elo order, each gap with its own 95 % interval),
   ``pairs`` (wins/draws/losses, score, mean points and shots per frame of
   each pair), ``anchor``, ``method``, ``args``.
 * ``ladder.png``: Elo with its 95 % interval per player.
@@ -55,6 +56,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..agents.adaptive import LADDER_FILE, ladder_ranks
 from ..agents.checkpoint import atomic_write_json
 from ..agents.players import Player
 from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
@@ -67,7 +69,6 @@ __all__ = ["run_ladder", "schedule_pairs", "chunk_tasks", "check_fixed", "pair_s
 
 ARGS_FILE = "ladder-args.json"
 RESULTS_FILE = "results.jsonl"
-LADDER_FILE = "ladder.json"
 PLOT_FILE = "ladder.png"
 FORMAT = 1
 
@@ -408,21 +409,3 @@ def plot_ladder(ladder: dict, path: str | os.PathLike) -> None:
     fig.savefig(tmp, dpi=120)
     plt.close(fig)
     os.replace(tmp, p)
-
-
-def ladder_ranks(ladder: dict | str | os.PathLike, load: Callable[[str], Player]) -> list[tuple[str, Player, float]]:
-    """The ladder's players as (name, Player, Elo) triples, weakest first (what
-    ``agents.adaptive.AdaptivePlayer`` takes); ``ladder``: ladder.json's content
-    or its path (a folder: its ladder.json)."""
-    if not isinstance(ladder, dict):
-        p = Path(ladder)
-        if p.is_dir():
-            p = p / LADDER_FILE
-        ladder = json.loads(p.read_text())
-    ps = sorted(ladder["players"], key=lambda q: q["elo"])
-    out = []
-    for q in ps:
-        if not math.isfinite(q["elo"]):
-            raise ValueError(f"player {q['spec']!r} has no finite Elo in the ladder")
-        out.append((q["spec"], load(q["spec"]), float(q["elo"])))
-    return out
