@@ -212,8 +212,9 @@ def subscribed_reset(c: TableClient, rec: Recorder, layout="random", seed=11, ti
     raise AssertionError("the subscription never reached the sim node")
 
 
-def async_shots(session, table: str, requests: list[dict], timeout: float = 30.0) -> list:
-    """Send every shot at once (asynchronous gets) and return the replies in request order."""
+def async_shots(session, table: str, requests: list[dict], timeout: float = 30.0, on_sent=None) -> list:
+    """Send every shot at once (asynchronous gets) and return the replies in request order
+    (``on_sent()``, if given, is called when the last request has gone out)."""
     from zenoh.handlers import Callback
 
     results: list = [None] * len(requests)
@@ -228,6 +229,8 @@ def async_shots(session, table: str, requests: list[dict], timeout: float = 30.0
 
     for i, r in enumerate(requests):
         session.get(C.shot_key(table), make(i), payload=json.dumps(r).encode(), timeout=timeout)
+    if on_sent is not None:
+        on_sent()
     for _ in requests:
         assert done.acquire(timeout=timeout + 5), "a shot query never finished"
     return results
@@ -617,7 +620,19 @@ def test_floods_wildcards_and_huge_numbers_are_refused_and_the_node_keeps_servin
                 wait_table(s, t)
             seq_fb = TableClient(s, "fb", timeout=10).reset()["seq"]
             flood = 6000
-            replies = async_shots(s, "fa", [{"power": 1.0, "angle": 1.0}] * flood, timeout=180)
+            # The node is stopped (SIGSTOP) while the flood goes out, so the flood outruns the table
+            # whatever else the machine is doing: on its return the node finds the requests at once
+            # (zenoh holds them: queries block, they are not dropped). It is let go when the last
+            # request is sent, or after 4 s (well inside zenoh's 10 s lease) should the sending block.
+            resume = threading.Timer(4.0, node.proc.send_signal, args=(signal.SIGCONT,))
+            node.proc.send_signal(signal.SIGSTOP)
+            resume.start()
+            try:
+                replies = async_shots(s, "fa", [{"power": 1.0, "angle": 1.0}] * flood, timeout=180,
+                                      on_sent=lambda: node.proc.send_signal(signal.SIGCONT))
+            finally:
+                resume.cancel()
+                node.proc.send_signal(signal.SIGCONT)
             refused = [json.loads(p)["error"] for kind, p in replies if kind == "err"]
             played = [p for kind, p in replies if kind == "ok"]
             assert played and len(refused) + len(played) == flood
