@@ -249,6 +249,32 @@ def test_same_seed_same_decisions():
     assert not np.array_equal(a1, a3)
 
 
+def _balls(white, reds):
+    on = np.array([r is not None for r in reds])
+    xy = np.array([r if r is not None else (0.0, 0.0) for r in reds], dtype=np.float64)
+    return Balls(np.array(white, dtype=np.float64), xy, on, TABLE.width, TABLE.length)
+
+
+def test_a_tables_shot_does_not_depend_on_the_tables_beside_it():
+    """A position met in a ladder frame (planner:rank=1 v random, seed 0, frame 28): planned
+    beside a table whose reds are far from their pockets, it was planned differently (the lone-red
+    window simulations of the whole batch were stopped at the batch's longest time, so a red of
+    this table counted a drop into its pocket it makes only later). Planned alone and beside
+    that table, its shot must be the same, with the same generator."""
+    here = _balls([0.514379, 1.028056], [
+        [0.262241, 0.033197], [0.401909, 1.539763], [0.533313, 1.541094], [0.281968, 1.555299],
+        [0.476463, 1.563517], [0.634197, 1.540022], None, [0.437723, 1.683494], [0.524959, 1.631932],
+        [0.650202, 1.648634], [0.620389, 0.123793], [0.594783, 1.69433], None, [0.626646, 1.741786], None])
+    beside = _balls([0.722168, 1.666606], [
+        [0.45088, 0.177197], [0.393305, 1.551206], None, None, None, None, None, None, None,
+        [0.82487, 1.636791], None, None, [0.55361, 1.878888], None, [0.366309, 0.037001]])
+    player = load_player("planner:rank=1")
+    alone = player.plan([here], [np.random.default_rng(7)])
+    both = player.plan([here, beside], [np.random.default_rng(7), np.random.default_rng(8)])
+    for f in ("power", "angle"):
+        assert getattr(both, f)[0] == getattr(alone, f)[0], f
+
+
 @pytest.mark.parametrize("bad, message", [
     ({"rank": -1}, "rank must have a value >= 0 and <= 1000"),
     ({"rank": float("nan")}, "rank must be a finite number"),

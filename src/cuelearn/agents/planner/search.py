@@ -134,13 +134,18 @@ class Planner(CandidateShots):
 
     def _red_alone(self, p, direction, speed, t_max):
         """Launch a lone red from p (N, 2) along direction at speed: pocket index
-        it drops into (-1: none) by t_max."""
+        it drops into (-1: none) by t_max (N,), each row's own time (s).
+
+        The rows are simulated together up to the largest t_max and a drop
+        after a row's own t_max is not counted: the same as simulating each
+        row to its own t_max (the drop is the lone red's last event, so its
+        time is the run's duration), whatever rows share the batch."""
         n = p.shape[0]
         vel = np.stack([speed * np.cos(direction), speed * np.sin(direction)], axis=1)[:, None, :]
         st = BallState(("r",), p[:, None, :].copy(), vel, np.zeros((n, 1, 3)),
                        np.full((n, 1), SLIDING, dtype=np.int64), np.full((n, 1), -1, dtype=np.int64))
-        r = simulate_batch(self.model.table, st, None, -1, validate=False, t_max=float(t_max))
-        return r.state.pocket[:, 0]
+        r = simulate_batch(self.model.table, st, None, -1, validate=False, t_max=float(np.max(t_max)))
+        return np.where(r.duration <= t_max, r.state.pocket[:, 0], -1)
 
     def _open(self, w, p, strikes):
         """White at w and a red at p alone on a cloth without cushions: the
@@ -207,11 +212,15 @@ class Planner(CandidateShots):
         beta = np.arcsin(np.minimum(1.0, q[:, 2] / dist))
         centre = rows.aim
         span = 1.6 * beta
-        # time to get there, with margin (the lone red is stopped at t_max)
-        t_max = float(np.max(dist / np.maximum(speed * 0.5, 0.05))) + 0.5
-        t_max = min(t_max, 30.0)
+        # time to get there, with margin (the lone red is stopped at t_max): the longest of the table's
+        # rows, its own table's only, so that a table's windows do not depend on the tables beside it
+        t_row = np.minimum(dist / np.maximum(speed * 0.5, 0.05) + 0.5, 30.0)
+        t_tab = np.zeros(int(rows.tab.max()) + 1)
+        np.maximum.at(t_tab, rows.tab, t_row)
+        t_max = t_tab[rows.tab]
         dirs = np.concatenate([centre, centre - span, centre + span])
-        pk = self._red_alone(np.concatenate([p, p, p]), dirs, np.concatenate([speed, speed, speed]), t_max)
+        pk = self._red_alone(np.concatenate([p, p, p]), dirs, np.concatenate([speed, speed, speed]),
+                             np.concatenate([t_max, t_max, t_max]))
         hit = pk == np.concatenate([rows.pocket] * 3)
         c_ok, lo_out_ok, hi_out_ok = hit[:n], hit[n:2 * n], hit[2 * n:]
         lo_in, hi_in = centre.copy(), centre.copy()
@@ -220,7 +229,7 @@ class Planner(CandidateShots):
             ml = 0.5 * (lo_in + lo_out)
             mh = 0.5 * (hi_in + hi_out)
             pk = self._red_alone(np.concatenate([p, p]), np.concatenate([ml, mh]), np.concatenate([speed, speed]),
-                                 t_max)
+                                 np.concatenate([t_max, t_max]))
             hit = pk == np.concatenate([rows.pocket] * 2)
             hl, hh = hit[:n], hit[n:]
             lo_in = np.where(hl, ml, lo_in)
