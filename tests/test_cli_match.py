@@ -123,3 +123,17 @@ def test_match_state_keeps_the_adaptive_level_across_runs(tmp_path, capsys):
     assert main(["match", "random", "random", "--frames", "1", "--state", str(state)]) == 2
     assert "neither player is adaptive" in _err(capsys)
     assert json.loads(state.read_text())["a"] == second
+
+
+@pytest.mark.parametrize("args", [["adaptive", "random"], ["random", "adaptive:start=0"],
+                                  ["random", "expert", "--state", "never-written.json"]])
+def test_adaptive_players_are_refused_on_a_cluster(args, capsys, tmp_path, monkeypatch):
+    """An adaptive player learns from frame to frame, in order; Ray plays chunks of frames side by
+    side, so `match --ray` refuses it in one sentence before any cluster is asked (the address here
+    answers nothing) and writes no state file."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["match", *args, "--frames", "2", "--ray", "127.0.0.1:9", "--no-progress"]) == 2
+    err = _err(capsys)
+    assert err == ("cuelearn match: error: an adaptive player learns from frame to frame, in order: "
+                   "play it without --ray"), err
+    assert not (tmp_path / "never-written.json").exists()
