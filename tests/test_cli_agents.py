@@ -12,7 +12,8 @@ import pytest
 
 from cuelearn.cli.main import main
 
-METRIC_KEYS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear")
+METRIC_KEYS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate",
+               "visits_to_clear", "one_visit_clear_rate", "two_visit_clear_rate")  # docs/players.md
 
 
 def _err_line(capsys) -> str:
