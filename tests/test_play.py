@@ -225,6 +225,10 @@ def test_the_opponents_on_offer_each_play(server):
             assert msgs[-1]["type"] == "state" and (msgs[-1]["turn"] == "human" or msgs[-1]["over"])
         finally:
             c.close()
+    # every closed connection frees its game (the server learns of a close asynchronously)
+    deadline = time.monotonic() + 30
+    while server.get("/api/health")["games"] != 0 and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert server.get("/api/health") == {"ok": True, "games": 0, "learner": True}
 
 
