@@ -100,7 +100,10 @@ def bootstrap_ci(num: np.ndarray, den: np.ndarray | None, rng: np.random.Generat
     return {"mean": mean, "ci95": [float(lo), float(hi)]}
 
 
-GAME_FIELDS = ("shots", "pots", "white", "no_hit", "reward", "cleared", "visits")
+# the per-game arrays of play_games, with their dtypes (the one list: play_games and merge_games read it)
+GAME_DTYPES = {"shots": np.int64, "pots": np.int64, "white": np.int64, "no_hit": np.int64, "reward": np.float64,
+               "cleared": bool, "visits": np.int64}
+GAME_FIELDS = tuple(GAME_DTYPES)
 
 
 def _game_ids(games) -> list[int]:
@@ -141,10 +144,8 @@ def play_games(player: Player, games=32, *, seed: int = 0, layouts: str = "rando
                           player.max_speed)
     tables = env.unwrapped
     rngs = [game_rng("eval-noise", seed, ids[q]) for q in range(n_tab)]  # table i: its game's generator
-    per_game = {"shots": np.zeros(n_games, dtype=np.int64), "pots": np.zeros(n_games, dtype=np.int64),
-                "white": np.zeros(n_games, dtype=np.int64), "no_hit": np.zeros(n_games, dtype=np.int64),
-                "reward": np.zeros(n_games, dtype=np.float64), "cleared": np.zeros(n_games, dtype=bool),
-                "visits": np.ones(n_games, dtype=np.int64)}  # the visit in progress (1: the first)
+    per_game = {k: np.zeros(n_games, dtype=dt) for k, dt in GAME_DTYPES.items()}
+    per_game["visits"][:] = 1  # the visit in progress (1: the first)
     obs, _ = env.reset(seed=[layout_seed("eval-layouts", seed, ids[q]) for q in range(n_tab)])
     player.reset()
     game_of = np.arange(n_tab)  # position (in ids) of the game played on each table; -1: idle
