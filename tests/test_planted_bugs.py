@@ -141,3 +141,131 @@ def test_the_noiseless_planners_cue_angle_sits_in_the_middle_of_its_potting_rang
     far = float(np.mean(rel > 0.5))
     assert far < 0.20, f"{far:.0%} of the planned angles lie beyond half the half-width of their potting run"
     assert float(np.median(rel)) < 0.25, f"median offset {np.median(rel):.2f} half-widths from the middle"
+
+
+# ---------------------------------------------------------------------- the white-potted risk
+
+
+def in_off_candidates(seed: int, n: int) -> list[Layout]:
+    """The random layouts ``tests/data/in_off_layouts.json`` was selected from:
+    a red 0.02-0.5 m from a pocket, the white 0.15-1.4 m behind its ghost
+    ball at a cut of up to 70 degrees (``test_planner.constructed``), and
+    three more reds anywhere."""
+    from test_planner import constructed
+
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        pk = ["lb", "lt", "rb", "rt", "lc", "rc"][rng.integers(6)]
+        try:
+            lay = constructed(pk, rng.uniform(-70, 70), red_dist=rng.uniform(0.02, 0.5),
+                              white_dist=rng.uniform(0.15, 1.4))
+        except AssertionError:
+            continue
+        balls = dict(lay.balls)
+        x, y = balls["r1"]
+        if not (R < x < W - R and R < y < L - R):
+            continue
+        k, tries = 2, 0
+        while k < 5 and tries < 100:
+            tries += 1
+            p = rng.uniform([R + 0.01, R + 0.01], [W - R - 0.01, L - R - 0.01])
+            if all(np.hypot(*(p - np.array(v))) > 2 * R + 0.01 for v in balls.values()):
+                balls[f"r{k}"] = tuple(p)
+                k += 1
+        out.append(Layout("pool-7ft", balls))
+    return out
+
+
+def noisy_outcomes(player, layouts, plan_seed: int, noise_seed: int, draws: int):
+    """Each layout's planned shot (``player.plan``) played ``draws`` times
+    with the player's execution noise in the physics: (n,) the fraction of
+    draws that pot the white and (n,) the fraction that pot a red."""
+    plan = player.plan([balls_of(lay) for lay in layouts], np.random.default_rng(plan_seed))
+    states = [lay.to_state() for lay in layouts]
+    pos = np.stack([s.pos for s in states])
+    motion = np.stack([s.motion for s in states])
+    pocket = np.stack([s.pocket for s in states])
+    n, nb = pos.shape[:2]
+    rep = np.repeat(np.arange(n), draws)
+    power, angle, *_ = player.noise.perturb(np.random.default_rng(noise_seed), plan.power[rep], plan.angle[rep])
+    st = BallState(states[0].ids, pos[rep], np.zeros((n * draws, nb, 2)), np.zeros((n * draws, nb, 3)),
+                   motion[rep], pocket[rep])
+    strikes = np.zeros((n * draws, 5))
+    strikes[:, 0] = power * MAX_SPEED
+    strikes[:, 1] = np.degrees(angle) % 360.0
+    r = simulate_batch(TABLE, st, strikes, 0)
+    new = (r.state.pocket >= 0) & (pocket[rep] < 0)
+    return new[:, 0].reshape(n, draws).mean(axis=1), new[:, 1:].any(axis=1).reshape(n, draws).mean(axis=1)
+
+
+def in_off_layouts(key: str) -> list[Layout]:
+    """``tests/data/in_off_layouts.json``'s layouts ``key`` (rank_1, rank_0): see its ``about``."""
+    import json
+
+    from conftest import DATA
+
+    doc = json.loads((DATA / "in_off_layouts.json").read_text())
+    return [Layout("pool-7ft", {k: tuple(v) for k, v in balls.items()}) for balls in doc[key]]
+
+
+def test_the_white_penalty_keeps_the_planner_out_of_in_offs():
+    """Catches the planner's scoring ignoring the white-potted risk
+    (``white_penalty`` dropped from ``Planner._sample``, the noise samples'
+    score, alone or with ``_prior``; then the default planner plays as
+    ``white_penalty=0`` does). Dropped from ``_prior`` alone it passes here
+    (the noise samples, 56 per finalist against the prior's weight of 3,
+    still weigh the risk); the noiseless test below catches that one.
+
+    On random layouts the penalty matters on few tables: of 900 (seeds 1-3
+    of ``in_off_candidates``, rank 1, 32 noise draws each) the default
+    planner potted the white on 0.9-1.3% of the draws and the penalty-off one
+    on 2.9-3.1%, the difference coming from the 63 layouts (7%) where it
+    exceeded 0.1 (one layout the other way). Those 63 are
+    ``tests/data/in_off_layouts.json``; here they are planned and played with
+    fresh seeds (64 draws each): with planning and noise seeds (1, 99), (2,
+    98) and (3, 97), the ones used here, the default planner pots the white
+    on 1.3%, 1.6% and 2.1% of the draws, the penalty-off one on 12.9%, 13.6%
+    and 12.8%; the penalty-off planner is worse by more than 0.1 on 28, 29
+    and 32 layouts, better on none. The draws cluster by layout (one plan,
+    64 draws), so the unit is the layout: the per-layout difference has a
+    standard deviation of 0.115 (seeds 3, 97), a standard error of the mean
+    over 63 layouts of 0.015. The bounds: the default below 5% (measured at
+    most 2.1%) and the penalty-off planner at least 6 points above it
+    (measured 10.7-12.0: 6 points lies about 3 standard errors below).
+    """
+    layouts = in_off_layouts("rank_1")
+    assert len(layouts) == 63
+    default = PlannerPlayer(PlannerConfig(rank=1.0))
+    no_penalty = PlannerPlayer(PlannerConfig(rank=1.0, white_penalty=0.0))
+    white_d, red_d = noisy_outcomes(default, layouts, plan_seed=3, noise_seed=97, draws=64)
+    white_0, _ = noisy_outcomes(no_penalty, layouts, plan_seed=3, noise_seed=97, draws=64)
+    assert red_d.mean() > 0.9, f"the default planner pots a red on only {red_d.mean():.0%} of the draws"
+    assert white_d.mean() < 0.05, f"the default planner pots the white on {white_d.mean():.1%} of the draws"
+    assert white_0.mean() - white_d.mean() > 0.06, (
+        f"white potted {white_d.mean():.1%} with the penalty and {white_0.mean():.1%} without: the planner's "
+        "scoring does not weigh the white-potted risk")
+
+
+def test_the_noiseless_planner_does_not_pot_the_white_with_its_red():
+    """Catches the white-potted risk dropped from the nominal stage's score
+    (``pen = cfg.white_penalty * white`` in ``Planner._prior`` set to 0; at
+    rank 0 that score alone chooses the shot).
+
+    ``tests/data/in_off_layouts.json``'s ``rank_0``: 20 layouts of 1200 where
+    the noiseless planner with ``white_penalty=0`` plays a shot that pots a
+    red and the white (+10 - 8 = 2 points, more than the alternatives it
+    sees). Measured: the penalty-off planner pots the white on 15 of them,
+    the default planner on none (a red on all 20 for both). The planner is
+    deterministic at rank 0, so the bounds (the default at most 2, the
+    penalty-off one at least 10) leave room for changes elsewhere in the
+    planner, not for noise.
+    """
+    layouts = in_off_layouts("rank_0")
+    assert len(layouts) == 20
+    white_d, red_d = noisy_outcomes(PlannerPlayer(PlannerConfig(rank=0.0)), layouts, 0, 0, 1)
+    white_0, _ = noisy_outcomes(PlannerPlayer(PlannerConfig(rank=0.0, white_penalty=0.0)), layouts, 0, 0, 1)
+    assert red_d.sum() >= 18, f"the noiseless planner pots a red on only {red_d.sum():.0f} of 20 layouts"
+    assert white_0.sum() >= 10, f"the penalty-off planner pots the white on only {white_0.sum():.0f} of 20"
+    assert white_d.sum() <= 2, (f"the noiseless planner pots the white on {white_d.sum():.0f} of 20 layouts (with "
+                                f"the penalty off: {white_0.sum():.0f}): its score does not weigh the risk")
