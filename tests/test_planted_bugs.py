@@ -269,3 +269,92 @@ def test_the_noiseless_planner_does_not_pot_the_white_with_its_red():
     assert white_0.sum() >= 10, f"the penalty-off planner pots the white on only {white_0.sum():.0f} of 20"
     assert white_d.sum() <= 2, (f"the noiseless planner pots the white on {white_d.sum():.0f} of 20 layouts (with "
                                 f"the penalty off: {white_0.sum():.0f}): its score does not weigh the risk")
+
+
+# ---------------------------------------------------------------------- the game's white cost in the planner's reward
+
+
+def straight_ins(n: int, seed: int) -> list[Layout]:
+    """n layouts of one red 0.03-0.15 m from a pocket's mouth and the white
+    0.4-1.3 m behind it, cut at most 6 degrees: the white, rolling when it
+    meets the red, follows it in unless the shot is played soft."""
+    from test_planner import constructed
+
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        pk = ["lb", "lt", "rb", "rt", "lc", "rc"][rng.integers(6)]
+        try:
+            lay = constructed(pk, rng.uniform(-6, 6), red_dist=rng.uniform(0.03, 0.15),
+                              white_dist=rng.uniform(0.4, 1.3))
+        except AssertionError:
+            continue
+        x, y = lay.balls["r1"]
+        if R < x < W - R and R < y < L - R:
+            out.append(lay)
+    return out
+
+
+def test_the_planner_counts_the_games_white_cost_with_no_extra_penalty():
+    """Catches the game's -8 for a potted white removed from the planner's
+    own reward (``Planner.outcomes``: ``reward = 10 reds - 8 white + ...``
+    without ``- 8 white``).
+
+    With the default ``white_penalty`` (20 points on top) the mutation hardly
+    shows: on 200 random in-off candidates at rank 1 the default planner
+    potted the white on 1.4% of the draws, the mutant on 1.6%, and on the
+    straight-ins here they play identically (the 20 points alone keep the
+    planner soft). With ``white_penalty=0`` the game's -8 is the planner's
+    only white cost: 60 straight-ins close to the pocket at rank 2, 32 noise
+    draws each (seeds 0 and 1): the white potted on 10.0% and 12.3% of the
+    draws with the -8, on 51.7% and 55.2% without it. The draws cluster by
+    layout; the per-layout standard deviation is 0.11 with the -8 (0.27
+    without), a standard error of the mean of 0.014 (0.035). Bound 30%:
+    more than 12 standard errors above the measured rate and 6 below the
+    mutant's.
+    """
+    layouts = straight_ins(60, seed=0)
+    player = PlannerPlayer(PlannerConfig(rank=2.0, white_penalty=0.0))
+    white, red = noisy_outcomes(player, layouts, plan_seed=0, noise_seed=50, draws=32)
+    assert red.mean() > 0.95, f"the planner pots the red on only {red.mean():.0%} of the draws"
+    assert white.mean() < 0.30, (f"with no extra penalty the planner pots the white on {white.mean():.0%} of "
+                                 "the draws of straight-ins close to the pocket: its reward ignores the game's -8")
+
+
+def test_the_planners_reward_of_a_shot_is_the_games_reward():
+    """The planner's simulated reward (``Planner.outcomes``) of a shot equals
+    the game's reward for it (``PoolGame.play``): the exact check of the same
+    mutation, on 57 shots: the noiseless penalty-off planner's on the 20
+    ``rank_0`` in-off layouts (15 pot reds and the white, measured rewards
+    2 to 22) and on 25 straight-ins, and 12 that send the white alone
+    straight into a pocket (-8).
+    The planner's internals are used here (``_full``, ``outcomes``): the
+    reward is a contract between the planner and the game."""
+    from cuelearn.game import PoolGame
+
+    planner = PlannerPlayer(PlannerConfig(rank=0.0, white_penalty=0.0))
+    layouts = in_off_layouts("rank_0") + straight_ins(25, seed=3)
+    plan = planner.plan([balls_of(lay) for lay in layouts], np.random.default_rng(0))
+    power, angle = list(plan.power), list(plan.angle)
+    # the white alone 0.2 m from each corner and middle pocket, sent at its centre
+    for k in range(6):
+        q = TABLE.pockets[k, :2]
+        inward = np.array([W / 2, L / 2]) - q
+        inward /= np.hypot(*inward)
+        for speed in (1.0, 3.0):
+            layouts.append(Layout("pool-7ft", {"white": tuple(q + 0.2 * inward), "r1": (W / 2, L / 2)}))
+            power.append(speed / MAX_SPEED)
+            angle.append(math.atan2(-inward[1], -inward[0]))
+    pl = planner.planner
+    base = pl.table_arrays([balls_of(lay) for lay in layouts])
+    n = len(layouts)
+    strikes = np.zeros((n, 5))
+    strikes[:, 0] = np.array(power) * MAX_SPEED
+    strikes[:, 1] = np.degrees(angle) % 360.0
+    reward = pl.outcomes(base, np.arange(n), pl._full(base, np.arange(n), strikes))[0]
+    outs = [PoolGame(layout=lay).play(p, a) for lay, p, a in zip(layouts, power, angle)]
+    game = np.array([o.reward for o in outs])
+    whites = sum(o.white_potted for o in outs)
+    assert whites >= 20 and sum(bool(o.potted) and o.white_potted for o in outs) >= 10, f"{whites} whites potted"
+    bad = np.flatnonzero(reward != game)
+    assert bad.size == 0, f"planner's reward {reward[bad]} against the game's {game[bad]}"
