@@ -358,3 +358,68 @@ def test_the_planners_reward_of_a_shot_is_the_games_reward():
     assert whites >= 20 and sum(bool(o.potted) and o.white_potted for o in outs) >= 10, f"{whites} whites potted"
     bad = np.flatnonzero(reward != game)
     assert bad.size == 0, f"planner's reward {reward[bad]} against the game's {game[bad]}"
+
+
+# ---------------------------------------------------------------------- the taught network's teacher
+
+
+def test_a_failed_shot_teaches_the_taught_network_the_planners_shot():
+    """Catches the taught network asking the planner on a failed shot and
+    learning the played shot all the same (in
+    ``CandidateReinforcement.targets`` the expert rows handled as the played
+    ones: ``if s == "played"`` made ``if s in ("played", "expert")``; the
+    ``expert_calls`` counter still counts).
+
+    An untrained network of the ``taught`` preset (negative-neutral, the
+    planner as teacher) plays its own best candidate on 32 random layouts of
+    six reds; each shot is reported as failed (reward 0, which this scheme
+    sends to the teacher). The tables kept are those where the planner names
+    a pot among the candidates other than the network's (30 of 32). One
+    learning pass over them (one target each, with the preset's replay).
+    Measured: the logit of the planner's candidate over the played one grew
+    on 29 of 30 tables, the network now prefers the planner's pot on 25, and
+    its power for that candidate went from 0.377 to 0.043 (mean absolute
+    difference to the planner's, power units). Learning the played shot
+    instead raises the played candidate's logit, so the gap would shrink on
+    most. Bounds: the gap grows on 80% of the tables, the planner's pot is
+    preferred on half, the power error at least halves; deterministic (seeded
+    weights, layouts and replay draws), so the margins are for changes to
+    the network's training, not for chance.
+    """
+    from cuelearn.agents.interface import Transition
+    from cuelearn.agents.network.player import NetworkPlayer
+    from cuelearn.encodings import encode_shots
+    from cuelearn.experiments.train import TrainConfig
+    from cuelearn.game.layout import random_layout
+
+    player = NetworkPlayer.create(TrainConfig.preset("taught", shots=16, seed=0).player, seed=0)
+    balls = [balls_of(random_layout(seed=100 + i, n_reds=6)) for i in range(32)]
+    X, mask, _, red, pocket, _ = player.features(balls)
+    logit0, _, power0 = player.learner.outputs(X, mask)
+    played = np.argmax(np.where(mask, logit0, -np.inf), axis=1)
+    plan = player.reinforcement.expert.plans(balls)
+    taught = np.full(len(balls), -1)
+    for i in range(len(balls)):
+        hit = np.flatnonzero(mask[i] & (red[i] == plan.red[i]) & (pocket[i] == plan.pocket[i]))
+        if plan.kind[i] == 0 and hit.size:
+            taught[i] = hit[0]
+    keep = np.flatnonzero((taught >= 0) & (taught != played))
+    assert keep.size >= 20, f"the planner names another pot on only {keep.size} of 32 tables"
+    sel = [balls[i] for i in keep]
+    power, angle = player.mean_shots(None, sel)
+    calls = player.reinforcement.expert_calls
+    ups = player.learn_rows(Transition(obs=np.zeros((keep.size, 1)), actions=encode_shots(power, angle, "vector"),
+                                       rewards=np.zeros(keep.size), balls=sel))
+    assert [u.source for u in ups] == ["expert"] * keep.size
+    assert player.reinforcement.expert_calls == calls + keep.size
+    logit1, _, power1 = player.learner.outputs(X[keep], mask[keep])
+    rows = np.arange(keep.size)
+    gap0 = logit0[keep, taught[keep]] - logit0[keep, played[keep]]
+    gap1 = logit1[rows, taught[keep]] - logit1[rows, played[keep]]
+    grew = float(np.mean(gap1 > gap0))
+    preferred = float(np.mean(np.argmax(np.where(mask[keep], logit1, -np.inf), axis=1) == taught[keep]))
+    err0 = float(np.mean(np.abs(power0[keep, taught[keep]] - plan.power[keep])))
+    err1 = float(np.mean(np.abs(power1[rows, taught[keep]] - plan.power[keep])))
+    assert grew >= 0.8, f"the planner's pot gained on the played one on only {grew:.0%} of the tables"
+    assert preferred >= 0.5, f"the network prefers the planner's pot on only {preferred:.0%} of the tables"
+    assert err1 <= 0.5 * err0, f"the power's distance to the planner's went from {err0:.3f} to {err1:.3f} only"
