@@ -17,7 +17,11 @@ largest for a close white that still slides at contact, smallest for thin
 cuts) is inside the pocket's acceptance window (median half-width 1.8-12
 deg) on nearly every row, and the rows where it is not are dropped by the
 window check at the end of ``refine``, so another speed or pocket is played.
-That is why no catching "thin cut" was found. What the correction buys is
+That is why no catching "thin cut" was found. Under the noise of rank 1
+the correction is worth little in pots: 150 one-red layouts, 32 draws each,
+white 0.08-0.35 m from the red: a red potted on 98.2% of the draws with the
+correction, 96.8% without (either variant); white 0.5-1.5 m: 90.5% against
+90.0% and 90.2%. What the correction buys is
 that the red is sent down the *middle* of its window, so an aiming error
 either way is tolerated alike: that is what
 ``test_the_noiseless_planners_cue_angle_sits_in_the_middle_of_its_potting_range``
@@ -116,8 +120,11 @@ def potting_range_offsets(layouts, plan, span_deg=4.0, grid=81, steps=7):
     return np.where(valid, -0.5 * (lo_edge + hi_edge) / half, np.nan)
 
 
-def test_the_noiseless_planners_cue_angle_sits_in_the_middle_of_its_potting_range():
-    """Catches the throw correction skipped in ``Planner.plan`` (module docstring).
+@pytest.mark.parametrize("search", ["greedy", "sequence"])
+def test_the_noiseless_planners_cue_angle_sits_in_the_middle_of_its_potting_range(search):
+    """Catches the throw correction skipped in ``Planner.plan`` (module
+    docstring), and in ``SequencePlanner.plan`` (``search=sequence``, its own
+    refine call; at rank 0 it plays the same shots here).
 
     150 one-red layouts with the white 0.08-0.35 m from the red (it still
     slides at contact: the most throw). For each, the run of cue angles at
@@ -133,7 +140,7 @@ def test_the_noiseless_planners_cue_angle_sits_in_the_middle_of_its_potting_rang
     fails the test.
     """
     layouts = one_red_layouts(150, 0.08, 0.35, seed=11)
-    player = PlannerPlayer(PlannerConfig(rank=0.0))
+    player = PlannerPlayer(PlannerConfig(rank=0.0, search=search))
     plan = player.plan([balls_of(lay) for lay in layouts], np.random.default_rng(0))
     rel = np.abs(potting_range_offsets(layouts, plan))
     rel = rel[np.isfinite(rel)]
