@@ -392,6 +392,12 @@ def test_a_failed_shot_teaches_the_taught_network_the_planners_shot():
     preferred on half, the power error at least halves; deterministic (seeded
     weights, layouts and replay draws), so the margins are for changes to
     the network's training, not for chance.
+
+    The issue's other form, a short run, separates less: 4,000 shots of the
+    preset (seed 0), 32 games at rank 1 (evaluation seed 0): a red potted on
+    74.1% [70.8, 77.7] of the shots, with the mutation 67.8% [63.8, 71.9],
+    with ``method=positive`` (no teacher) 65.3% [60.9, 69.6]; overlapping
+    intervals, and 60-90 s of training each on two loaded cores.
     """
     from cuelearn.agents.interface import Transition
     from cuelearn.agents.network.player import NetworkPlayer
