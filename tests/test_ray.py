@@ -378,12 +378,14 @@ def _on_loopback(address: str) -> bool:
 DRIVER = """
 import sys
 from cuelearn.scale.cluster import cluster
-from cuelearn.scale.evaluate import eval_chunk
-import ray
+from cuelearn.scale.executor import RayExecutor
+from cuelearn.experiments.evaluate import EvalChunk, eval_chunk
+from cuelearn.experiments.executor import wire_player
 with cluster(sys.argv[1]) as info:
     assert info.cpus == 2, info
     # the workers up and busy, so that their listeners are there too
-    ray.get([eval_chunk.remote("random", None, {}, [g], 0, "random", 3, 1) for g in range(4)])
+    list(RayExecutor(2).map(eval_chunk, [EvalChunk(wire_player("random", ship=True), (g,), 0, "random", 3, 1)
+                                         for g in range(4)]))
     print("READY", flush=True)
     sys.stdin.read()
 """
@@ -417,11 +419,13 @@ def cluster_pids_of(pid: int) -> list[int]:
 LOCAL_DRIVER = """
 import sys
 from cuelearn.scale.cluster import cluster
-from cuelearn.scale.evaluate import eval_chunk
-import ray
+from cuelearn.scale.executor import RayExecutor
+from cuelearn.experiments.evaluate import EvalChunk, eval_chunk
+from cuelearn.experiments.executor import wire_player
 with cluster("local", workers=2) as info:
     assert info.cpus == 2, info
-    ray.get([eval_chunk.remote("random", None, {}, [g], 0, "random", 3, 1) for g in range(4)])
+    list(RayExecutor(2).map(eval_chunk, [EvalChunk(wire_player("random", ship=True), (g,), 0, "random", 3, 1)
+                                         for g in range(4)]))
     print("READY", flush=True)
     sys.stdin.read()
 """

@@ -104,13 +104,14 @@ def run(args) -> int:
         from .ray_args import ray_cluster, report
 
         with ray_cluster(args) as info:
-            from ..scale.evaluate import evaluate_on_ray
+            from ..experiments.evaluate import evaluate_on
+            from ..scale.executor import RayExecutor
 
-            stats: dict = {}
-            results = evaluate_on_ray(players, args.players, defaults=defaults, games=args.games, seed=args.seed,
-                                      layouts=args.layouts, max_shots=args.max_shots, num_envs=args.tables,
-                                      chunk=args.ray_chunk, cpus=info.cpus, progress=progress, stats=stats)
-            report("evaluate", info, stats)
+            executor = RayExecutor(info.cpus)
+            results = evaluate_on(executor, players, args.players, defaults=defaults, games=args.games,
+                                  seed=args.seed, layouts=args.layouts, max_shots=args.max_shots,
+                                  num_envs=args.tables, chunk=args.ray_chunk, progress=progress)
+            report("evaluate", info, executor.report())
     else:
         results = [evaluate_player(pl, games=args.games, seed=args.seed, layouts=args.layouts,
                                    max_shots=args.max_shots, num_envs=args.tables, progress=progress)

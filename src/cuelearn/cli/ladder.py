@@ -87,14 +87,14 @@ def run(args) -> int:
             from .ray_args import ray_cluster, report
 
             with ray_cluster(args) as info:
-                from ..scale.evaluate import default_chunk
-                from ..scale.match import RayExecutor
+                from ..experiments.executor import default_chunk
+                from ..scale.executor import RayExecutor
 
-                stats: dict = {}
+                executor = RayExecutor(info.cpus)
                 frames = args.frames_per_pair * len(schedule_pairs(len(args.players), args.schedule))
                 chunk = args.ray_chunk or default_chunk(frames, info.cpus, args.tables)
-                ladder = run_ladder(args.players, args.out, executor=RayExecutor(stats), chunk=chunk, **kw)
-                report("ladder", info, dict(stats, chunk=chunk))
+                ladder = run_ladder(args.players, args.out, executor=executor, chunk=chunk, **kw)
+                report("ladder", info, dict(executor.report(), chunk=chunk))
         else:
             ladder = run_ladder(args.players, args.out, **kw)
     except (ValueError, OSError) as exc:

@@ -181,12 +181,13 @@ def run(args) -> int:
         from .ray_args import ray_cluster, report
 
         with ray_cluster(args) as info:
-            from ..scale.match import match_on_ray
+            from ..experiments.match import match_on
+            from ..scale.executor import RayExecutor
 
-            stats: dict = {}
-            res = match_on_ray(args.a, args.b, args.frames, args.seed, tables=args.tables, max_shots=args.max_shots,
-                               chunk=args.ray_chunk, cpus=info.cpus, progress=progress, stats=stats)
-            report("match", info, stats)
+            executor = RayExecutor(info.cpus)
+            res = match_on(executor, args.a, args.b, args.frames, args.seed, tables=args.tables,
+                           max_shots=args.max_shots, chunk=args.ray_chunk, progress=progress)
+            report("match", info, executor.report())
     else:
         res = play_match(a, b, frames=args.frames, seed=args.seed, tables=args.tables, max_shots=args.max_shots,
                          table=args.table, name_a=args.a, name_b=args.b, on_frames=save, progress=progress)

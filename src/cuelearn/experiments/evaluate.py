@@ -51,8 +51,9 @@ import numpy as np
 from ..agents.interface import Player, Transition
 from ..game import LAYOUT_NAMES, visit_continues
 from .common import game_rng, layout_seed, make_vector_env
+from .executor import Executor, WirePlayer, default_chunk, wire_player
 
-__all__ = ["evaluate_player", "play_games", "merge_games", "game_metrics", "eval_result", "bootstrap_ci", "METRICS",
+__all__ = ["evaluate_player", "evaluate_on", "EvalChunk", "eval_chunk", "play_games", "merge_games", "game_metrics", "eval_result", "bootstrap_ci", "METRICS",
            "GAME_FIELDS", "MAX_GAMES", "EvalResult", "format_table"]
 
 METRICS = ("pot_rate", "white_potted_rate", "no_hit_rate", "mean_reward", "shots_to_clear", "cleared_rate",
@@ -274,6 +275,77 @@ def evaluate_player(player: Player, *, games: int = 32, seed: int = 0, layouts: 
                                           num_envs=num_envs, progress=progress)
     return eval_result(player, per_game, total, seconds, seed=seed, layouts=layouts, max_shots=max_shots,
                        num_envs=num_envs)
+
+
+@dataclass(frozen=True)
+class EvalChunk:
+    """A chunk of an evaluation, as a task carries it: the player on the wire and its game indices."""
+
+    player: WirePlayer
+    ids: tuple[int, ...]
+    seed: int
+    layouts: str
+    max_shots: int
+    num_envs: int
+
+
+def eval_chunk(task: EvalChunk) -> tuple[list[int], dict[str, np.ndarray], int]:
+    """Play a chunk (in a worker): ``(game indices, per_game, shots)``."""
+    per_game, shots, _ = play_games(task.player.build(), list(task.ids), seed=task.seed, layouts=task.layouts,
+                                    max_shots=task.max_shots, num_envs=task.num_envs)
+    return list(task.ids), per_game, shots
+
+
+def evaluate_on(executor: Executor, players: list[Player], specs: list[str], *, defaults: dict | None = None,
+                table: str | None = None, games: int = 32, seed: int = 0, layouts: str = "random",
+                max_shots: int = 300, num_envs: int = 16, chunk: int | None = None,
+                progress: bool = False) -> list[EvalResult]:
+    """``evaluate_player`` of each player (built from ``specs`` by the caller,
+    for its description) with its games cut into chunks of consecutive game
+    indices and played by ``executor`` (``experiments.executor``). Game g's
+    layout and noise come from its own (seed, g) streams, so a chunk plays the
+    same in any worker; the chunks are put back in game order before the
+    metrics: the result is ``evaluate_player``'s, bit for bit."""
+    if layouts not in LAYOUT_NAMES:
+        raise ValueError(f"layouts must be one of {', '.join(LAYOUT_NAMES)}, got {layouts!r}")
+    if int(games) < 1:
+        raise ValueError(f"games must be >= 1, got {games}")
+    if int(games) > MAX_GAMES:
+        raise ValueError(f"games must be at most {MAX_GAMES:,}, got {games}")
+    size = default_chunk(games, executor.cpus, num_envs) if chunk is None else int(chunk)
+    if size < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    t0 = time.perf_counter()
+    tasks, owner = [], []
+    for k, spec in enumerate(specs):
+        wp = wire_player(spec, ship=executor.ships_files, defaults=defaults, table=table)
+        for g0 in range(0, int(games), size):
+            tasks.append(EvalChunk(wp, tuple(range(g0, min(int(games), g0 + size))), int(seed), layouts,
+                                   int(max_shots), int(num_envs)))
+            owner.append(k)
+    parts: list[list] = [[] for _ in specs]
+    shots = [0] * len(specs)
+    ended = [0.0] * len(specs)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=int(games) * len(specs), unit="game", desc=f"evaluate on {executor.where}",
+                   dynamic_ncols=True)
+    try:
+        for t, (ids, per_game, n) in executor.map(eval_chunk, tasks):
+            k = owner[t]
+            parts[k].append((ids, per_game))
+            shots[k] += int(n)
+            ended[k] = time.perf_counter() - t0
+            if bar is not None:
+                bar.update(len(ids))
+    finally:
+        if bar is not None:
+            bar.close()
+    executor.stats["chunk"] = size
+    return [eval_result(p, merge_games(parts[k], int(games)), shots[k], ended[k], seed=seed, layouts=layouts,
+                        max_shots=max_shots, num_envs=num_envs) for k, p in enumerate(players)]
 
 
 def format_table(results: list[EvalResult]) -> str:

@@ -47,11 +47,11 @@ from frame to frame (``frame_over`` / ``frame_player`` hooks, the adaptive
 opponent) is refused.
 
 ``workers``: 1 (default) plays the pairs one after another in this process;
-more spreads chunks of frames over that many processes (``spawn`` start, one
-numba thread each). ``executor``: chunks of frames played elsewhere (e.g. the
-Ray tasks of ``cuelearn.scale``): a callable ``executor(tasks, names,
-match_kw)`` that yields ``(pair, records)`` as chunks finish, each task a
-``(pair, pair seed, frame indices)``; this process writes what comes back to
+more spreads chunks of frames over that many processes (``executor.ProcessExecutor``:
+``spawn`` start, one numba thread each). ``executor``: any executor of the one seam
+(``experiments.executor``, e.g. the Ray executor of ``cuelearn.scale``) plays the
+chunks instead, each chunk a ``match.MatchChunk`` (the pair's players, its seed,
+frame indices); this process writes what comes back to
 results.jsonl. The results are identical either way.
 """
 
@@ -71,7 +71,8 @@ from ..runs.files import atomic_write_json
 from ..agents.interface import Player
 from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
 from .elo import DEFAULT_PRIOR_DRAWS, N_BOOT, fit_elo
-from .match import MAX_FRAMES, MAX_SEED, check_record, play_match, summarise_frames
+from .executor import Executor, ProcessExecutor, wire_player
+from .match import MAX_FRAMES, MAX_SEED, MatchChunk, check_fixed, check_record, match_chunk, play_match, summarise_frames
 
 __all__ = ["run_ladder", "schedule_pairs", "chunk_tasks", "check_fixed", "pair_seed", "read_results", "ladder_ranks",
            "plot_ladder", "ARGS_FILE", "RESULTS_FILE", "CRC_FILE",
@@ -108,14 +109,6 @@ def _resolve_players(players, load) -> tuple[list[str], list[Player | None]]:
         dup = next(n for n in names if names.count(n) > 1)
         raise ValueError(f"player {dup!r} appears twice in the ladder")
     return names, objs
-
-
-def check_fixed(name: str, p) -> None:
-    if not callable(getattr(p, "act", None)):
-        raise ValueError(f"ladder player {name!r} is not a player (it has no act method)")
-    if getattr(p, "frame_over", None) is not None or getattr(p, "frame_player", None) is not None:
-        raise ValueError(f"ladder player {name!r} changes from frame to frame (an adaptive player); "
-                         "a ladder needs fixed players")
 
 
 def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[dict]:
@@ -220,36 +213,6 @@ class _Log:
         self.fh.close()
 
 
-# ---------------------------------------------------------------- workers
-
-_WORKER: dict = {}
-
-
-def _worker_init(names, objs, load, match_kw) -> None:
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except Exception:  # pragma: no cover - numba is a dependency
-        pass
-    _WORKER.update(names=names, objs=list(objs), load=load, kw=match_kw)
-
-
-def _worker_player(k: int):
-    objs = _WORKER["objs"]
-    if objs[k] is None:
-        objs[k] = _WORKER["load"](_WORKER["names"][k])
-        check_fixed(_WORKER["names"][k], objs[k])
-    return objs[k]
-
-
-def _worker_task(task) -> tuple[tuple[int, int], list[dict]]:
-    (i, j), seed, frames = task
-    res = play_match(_worker_player(i), _worker_player(j), frames=frames, seed=seed,
-                     name_a=_WORKER["names"][i], name_b=_WORKER["names"][j], **_WORKER["kw"])
-    return (i, j), res.records
-
-
 # ---------------------------------------------------------------- the ladder
 
 
@@ -268,7 +231,7 @@ def schedule_pairs(n: int, schedule: str = "all") -> list[tuple[int, int]]:
 
 def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pair: int = 200, seed: int = 0,
                load: Callable[[str], Player] | None = None, workers: int = 1, tables: int = 16,
-               schedule: str = "all", executor: Callable | None = None, chunk: int | None = None,
+               schedule: str = "all", executor: Executor | None = None, chunk: int | None = None,
                table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
                anchor: str | None = None, prior_draws: float = DEFAULT_PRIOR_DRAWS, n_boot: int = N_BOOT,
                plot: bool = True, progress: bool = False) -> dict:
@@ -282,8 +245,9 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         load: ``load(spec) -> Player`` for players given as specs.
         workers: processes playing pairs (1: in this process).
         schedule: which pairs play (``schedule_pairs``: ``"all"`` or ``"nearest:K"``).
-        executor: plays the chunks of frames instead of this process or its
-            workers (module docstring); players must then be spec strings.
+        executor: plays the chunks of frames (``experiments.executor``: e.g.
+            the Ray executor of ``cuelearn.scale``) instead of this process;
+            players must then be spec strings (module docstring).
         chunk: frames per chunk with workers or an executor (default 2 x tables).
         tables: frames played side by side in each match.
         table, max_shots, max_speed: the game's.
@@ -372,16 +336,15 @@ def _run_locked(d, names, objs, args, pairs, F, seed, load, workers, tables, tab
     log = _Log(results_path, names, bar=bar, offset=offset, crc=crc)
     try:
         chunk_size = max(1, 2 * int(tables)) if chunk is None else int(chunk)
+        if executor is None and int(workers) > 1:
+            executor = ProcessExecutor(int(workers))
         if executor is not None:
             if todo:
-                for pair, recs in executor(chunk_tasks(todo, chunk_size), names, match_kw):
-                    log.write(recs, tuple(pair))
-        elif int(workers) == 1:
+                _run_chunks(executor, chunk_tasks(todo, chunk_size), names, objs, load, match_kw, log)
+        else:
             for (i, j), s, missing in todo:
                 play_match(objs[i], objs[j], frames=missing, seed=s, name_a=names[i], name_b=names[j],
                            on_frames=lambda recs, pair=(i, j): log.write(recs, pair), **match_kw)
-        elif todo:
-            _run_workers(chunk_tasks(todo, chunk_size), names, objs, load, match_kw, int(workers), log)
     finally:
         log.close()
         if bar is not None:
@@ -444,13 +407,15 @@ def chunk_tasks(todo, chunk: int) -> list[tuple[tuple[int, int], int, list[int]]
     return [(pair, s, missing[c:c + chunk]) for pair, s, missing in todo for c in range(0, len(missing), chunk)]
 
 
-def _run_workers(tasks, names, objs, load, match_kw, workers: int, log: _Log) -> None:
-    import multiprocessing as mp
-
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(min(workers, len(tasks)), initializer=_worker_init, initargs=(names, objs, load, match_kw)) as pool:
-        for pair, recs in pool.imap_unordered(_worker_task, tasks):
-            log.write(recs, pair)
+def _run_chunks(executor: Executor, tasks, names, objs, load, match_kw, log: _Log) -> None:
+    """The chunks played by ``executor``, each appended to the log as it comes back."""
+    wire = [p if p is not None else wire_player(n, ship=executor.ships_files, load=load)
+            for n, p in zip(names, objs)]
+    kw = tuple(sorted(match_kw.items()))
+    chunks = [MatchChunk(wire[i], wire[j], (names[i], names[j]), tuple(frames), int(s), kw, True)
+              for (i, j), s, frames in tasks]
+    for t, (recs, _) in executor.map(match_chunk, chunks):
+        log.write(recs, tasks[t][0])
 
 
 def _write_ladder(d: Path, names, args, done, anchor, prior_draws, n_boot, seed, plot) -> dict:

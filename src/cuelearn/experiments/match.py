@@ -59,8 +59,9 @@ from ..encodings import ObservationEncoding, balls_from_arrays, decode_actions
 from ..game.frame import FrameBatch, breaker_of, frame_score
 from ..game.game import DEFAULT_MAX_SHOTS, DEFAULT_MAX_SPEED
 from .evaluate import bootstrap_ci
+from .executor import Executor, WirePlayer, default_chunk, wire_player
 
-__all__ = ["play_match", "MatchResult", "frame_rngs", "summarise_frames", "SIDE_A", "SIDE_B", "MAX_FRAMES",
+__all__ = ["play_match", "match_on", "MatchChunk", "match_chunk", "check_fixed", "MatchResult", "frame_rngs", "summarise_frames", "SIDE_A", "SIDE_B", "MAX_FRAMES",
            "check_record"]
 
 SIDE_A = 0
@@ -314,6 +315,85 @@ def play_match(player_a: Player, player_b: Player, frames=64, seed: int = 0, *, 
                 "max_speed": float(max_speed)}
     return MatchResult(names[0], names[1], recs, summ["wins"], summ["draws"], summ["losses"], summ["score"],
                        summ["points_a"], summ["points_b"], summ["shots_per_frame"], seconds, settings)
+
+
+def check_fixed(name: str, p) -> None:
+    """ValueError unless ``p`` is a player that stays the same from frame to frame (a ladder's, a chunk's)."""
+    if not callable(getattr(p, "act", None)):
+        raise ValueError(f"ladder player {name!r} is not a player (it has no act method)")
+    if getattr(p, "frame_over", None) is not None or getattr(p, "frame_player", None) is not None:
+        raise ValueError(f"ladder player {name!r} changes from frame to frame (an adaptive player); "
+                         "a ladder needs fixed players")
+
+
+@dataclass(frozen=True)
+class MatchChunk:
+    """A chunk of a match, as a task carries it: both players (on the wire, or
+    picklable players of a library caller), their names, the frame indices and
+    the match's seed and settings (``play_match``'s keywords)."""
+
+    a: object
+    b: object
+    names: tuple[str, str]
+    frames: tuple[int, ...]
+    seed: int
+    kw: tuple = ()
+    fixed: bool = False
+
+
+def match_chunk(task: MatchChunk) -> tuple[list[dict], dict]:
+    """Play a chunk (in a worker): its frames' records, in frame order, and the match's settings."""
+    players = [x.build() if isinstance(x, WirePlayer) else x for x in (task.a, task.b)]
+    if task.fixed:
+        for n, p in zip(task.names, players):
+            check_fixed(n, p)
+    res = play_match(players[0], players[1], frames=list(task.frames), seed=task.seed, name_a=task.names[0],
+                     name_b=task.names[1], **dict(task.kw))
+    return res.records, res.settings
+
+
+def match_on(executor: Executor, spec_a: str, spec_b: str, frames: int, seed: int = 0, *, tables: int = 16,
+             table: str | None = None, max_shots: int = DEFAULT_MAX_SHOTS, chunk: int | None = None,
+             progress: bool = False) -> MatchResult:
+    """``play_match(load_player(spec_a), load_player(spec_b), frames, seed, ...)`` with its frames cut into
+    chunks played by ``executor`` (``experiments.executor``); frame k depends only on (seed, k), so the
+    records put back in frame order give the same result (``seconds``: this call's wall time)."""
+    ks = _frame_list(frames)
+    if int(tables) < 1:
+        raise ValueError(f"tables must be >= 1, got {tables}")
+    size = default_chunk(len(ks), executor.cpus, tables) if chunk is None else int(chunk)
+    if size < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    ship = executor.ships_files
+    a, b = (wire_player(s, ship=ship, table=table) for s in (spec_a, spec_b))
+    kw = {"tables": int(tables), "max_shots": int(max_shots)}
+    if table is not None:
+        kw["table"] = table
+    tasks = [MatchChunk(a, b, (spec_a, spec_b), tuple(ks[c:c + size]), int(seed), tuple(sorted(kw.items())))
+             for c in range(0, len(ks), size)]
+    t0 = time.perf_counter()
+    records: dict[int, dict] = {}
+    settings: dict = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(ks), unit="frame", desc=f"{spec_a} v {spec_b} on {executor.where}", dynamic_ncols=True)
+    try:
+        for _, (recs, settings) in executor.map(match_chunk, tasks):
+            records.update((r["frame"], r) for r in recs)
+            if bar is not None:
+                bar.update(len(recs))
+    finally:
+        if bar is not None:
+            bar.close()
+    executor.stats["chunk"] = size
+    recs = [records[k] for k in ks]
+    summ = summarise_frames(recs, int(seed))
+    settings = dict(settings, tables=min(int(tables), len(ks)))  # what one process would have played on
+    return MatchResult(spec_a, spec_b, recs, summ["wins"], summ["draws"], summ["losses"], summ["score"],
+                       summ["points_a"], summ["points_b"], summ["shots_per_frame"], time.perf_counter() - t0,
+                       settings)
 
 
 def _record(batch: FrameBatch, i: int, k: int, side_shots) -> dict:
