@@ -54,18 +54,20 @@ def child_evaluate(cfg: dict) -> dict:
 
     spec, games = cfg["spec"], int(cfg["games"])
     if cfg["mode"] == "ray":
+        from cuelearn.experiments.evaluate import evaluate_on
         from cuelearn.scale.cluster import cluster
-        from cuelearn.scale.evaluate import evaluate_on_ray
+        from cuelearn.scale.executor import RayExecutor
 
         with cluster("local", workers=cfg["workers"]) as info:
             t = time.perf_counter()
-            evaluate_on_ray([load_player(spec)], [spec], games=4 * info.cpus, max_shots=10, cpus=info.cpus, chunk=1)
+            evaluate_on(RayExecutor(info.cpus), [load_player(spec)], [spec], games=4 * info.cpus, max_shots=10,
+                        chunk=1)
             warm = time.perf_counter() - t
-            stats: dict = {}
+            ex = RayExecutor(info.cpus)
             t = time.perf_counter()
-            r = evaluate_on_ray([load_player(spec)], [spec], games=games, seed=1, cpus=info.cpus, stats=stats)[0]
+            r = evaluate_on(ex, [load_player(spec)], [spec], games=games, seed=1)[0]
             wall = time.perf_counter() - t
-            return {"shots": r.shots, "wall_s": wall, "per_s": r.shots / wall, "warm_up_s": warm, **stats}
+            return {"shots": r.shots, "wall_s": wall, "per_s": r.shots / wall, "warm_up_s": warm, **ex.report()}
     evaluate_player(load_player(spec), games=2, max_shots=10)  # (caches, compiled code)
     t = time.perf_counter()
     r = evaluate_player(load_player(spec), games=games, seed=1)
@@ -82,18 +84,18 @@ def child_ladder(cfg: dict) -> dict:
     kw = dict(frames_per_pair=frames, seed=3, load=load_player, plot=False, max_shots=int(cfg["max_shots"]))
     n_frames = frames * len(specs) * (len(specs) - 1) // 2
     if cfg["mode"] == "ray":
+        from cuelearn.experiments.executor import default_chunk
         from cuelearn.scale.cluster import cluster
-        from cuelearn.scale.evaluate import default_chunk
-        from cuelearn.scale.match import RayExecutor
+        from cuelearn.scale.executor import RayExecutor
 
         with cluster("local", workers=cfg["workers"]) as info:
-            run_ladder(specs, root + "/warm", executor=RayExecutor(), chunk=1, **dict(kw, frames_per_pair=2))
-            stats: dict = {}
+            run_ladder(specs, root + "/warm", executor=RayExecutor(info.cpus), chunk=1, **dict(kw, frames_per_pair=2))
+            ex = RayExecutor(info.cpus)
             chunk = default_chunk(n_frames, info.cpus, 16)
             t = time.perf_counter()
-            out = run_ladder(specs, root + "/run", executor=RayExecutor(stats), chunk=chunk, **kw)
+            out = run_ladder(specs, root + "/run", executor=ex, chunk=chunk, **kw)
             wall = time.perf_counter() - t
-            stats["chunk"] = chunk
+            stats = dict(ex.report(), chunk=chunk)
     else:
         workers = int(cfg.get("processes", 1))
         run_ladder(specs, root + "/warm", workers=workers, **dict(kw, frames_per_pair=2))
@@ -134,10 +136,10 @@ def child_overhead(cfg: dict) -> dict:
     import numpy as np
     import ray
 
-    from cuelearn.experiments.evaluate import play_games
+    from cuelearn.experiments.evaluate import EvalChunk, eval_chunk, play_games
+    from cuelearn.experiments.executor import wire_player
     from cuelearn.scale.cluster import cluster
-    from cuelearn.scale.evaluate import eval_chunk
-    from cuelearn.scale.players import build_player
+    from cuelearn.scale.executor import RayExecutor
 
     @ray.remote(num_cpus=1)
     def noop(x=None):
@@ -176,14 +178,15 @@ def child_overhead(cfg: dict) -> dict:
         out["actor_call_roundtrip_ms_median"] = 1e3 * statistics.median(lat)
         ray.kill(a)
         # a chunk's fixed cost: one game of one shot, on a warm worker, against the same in this process
-        ray.get([eval_chunk.remote("expert", None, {}, [g], 0, "random", 1, 16) for g in range(4)])
+        ex, wp = RayExecutor(info.cpus), wire_player("expert", ship=True)
+        list(ex.map(eval_chunk, [EvalChunk(wp, (g,), 0, "random", 1, 16) for g in range(4)]))
         lat = []
         for g in range(100):
             t = time.perf_counter()
-            ray.get(eval_chunk.remote("expert", None, {}, [g], 0, "random", 1, 16))
+            list(ex.map(eval_chunk, [EvalChunk(wp, (g,), 0, "random", 1, 16)]))
             lat.append(time.perf_counter() - t)
         out["tiny_chunk_roundtrip_ms_median"] = 1e3 * statistics.median(lat)
-    p = build_player("expert", None, {})
+    p = wire_player("expert", ship=False).build()
     play_games(p, [0], seed=0, max_shots=1, num_envs=16)
     lat = []
     for g in range(100):
@@ -196,7 +199,7 @@ def child_overhead(cfg: dict) -> dict:
     pg, shots, _ = play_games(p, list(range(32)), seed=0, max_shots=300, num_envs=16)
     out["eval_result_bytes_per_game"] = len(pickle.dumps((list(range(32)), pg, shots, 0.0), protocol=5)) / 32
     from cuelearn.experiments.train import TrainConfig
-    from cuelearn.scale.train import TableActor, _model_weights
+    from cuelearn.experiments.train_actors import TableActor, model_weights
 
     for preset in ("paper", "cuelearn", "taught"):
         extra = {"method": "negative"} if preset == "paper" else {}
@@ -204,7 +207,7 @@ def child_overhead(cfg: dict) -> dict:
         actor = TableActor(c.to_dict(), list(range(8)), 0)
         step = actor.step()
         out[f"train_step_bytes_per_table_{preset}"] = len(pickle.dumps(step, protocol=5)) / 8
-        out[f"weights_bytes_{preset}"] = int(sum(np.asarray(v).nbytes for v in _model_weights(actor.player).values()))
+        out[f"weights_bytes_{preset}"] = int(sum(np.asarray(v).nbytes for v in model_weights(actor.player).values()))
         actor.close()
     return out
 
@@ -312,7 +315,7 @@ def model(over: dict, ev: dict | None, games: int, tr: dict | None, cores=(2, 4,
     """Throughput at n cores from the measured costs (assumptions in docs/scale.md, "Growing to 64 cores")."""
     import math
 
-    from cuelearn.scale.evaluate import default_chunk
+    from cuelearn.experiments.executor import default_chunk
 
     out: dict = {"assumptions": {
         "per_task_overhead_s": over["per_task_overhead_ms"] / 1e3,
