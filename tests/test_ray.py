@@ -469,41 +469,51 @@ def _run_pid(*args) -> tuple[int, str, str]:
     return p.pid, out, err
 
 
-def _assert_on_workers(head, driver: int, pids: list[int]) -> None:
+def _assert_on_workers(head, driver: int, pids: list[int], ray_workers: int) -> None:
+    """Every result was stamped in the process that computed it (``experiments.executor.run_stamped``):
+    none is the command's own, the living ones are the cluster's, and Ray gave them worker ids."""
     assert pids, "no task reported the process it ran in"
     assert driver not in pids, f"the work ran in the command's own process {driver}"
     cluster = set(head.pids())
     alive = [p for p in pids if Path(f"/proc/{p}").exists()]
     assert all(p in cluster for p in alive), (pids, sorted(cluster))
+    assert 1 <= ray_workers <= len(pids), f"{ray_workers} Ray worker ids for processes {pids}: not run by Ray"
 
 
-def _reported_pids(stderr: str) -> list[int]:
+def _reported(stderr: str) -> tuple[list[int], int]:
+    """(worker_pids, worker_ids) of the command's ``ray:`` line."""
     import re
 
-    m = re.search(r"worker_pids \[([0-9, ]*)\]", stderr)
+    m = re.search(r"worker_pids \[([0-9, ]*)\], worker_ids (\d+)", stderr)
     assert m, stderr[-2000:]
-    return [int(x) for x in m.group(1).split(",") if x.strip()]
+    return [int(x) for x in m.group(1).split(",") if x.strip()], int(m.group(2))
 
 
 @needs_ray
 @pytest.mark.parametrize("what", ["evaluate", "match", "ladder"])
 def test_the_work_runs_on_the_clusters_workers(head, tmp_path, what):
     """Catches --ray work computed in the driver (the results would still equal
-    the local ones): every task reports its process, which must be one of the
-    cluster's workers (in the head's process group), never the command's own.
-    Planted once: ``eval_chunk.remote(...)`` replaced by ``ray.put(eval_chunk._function(...))``."""
+    the local ones): every task's result is stamped with its process, which must
+    be one of the cluster's workers (in the head's process group), never the
+    command's own, and with a Ray worker id. Planted once each: the chunks of
+    ``evaluate_on``, ``match_on`` and the ladder's ``_run_chunks`` computed (and
+    stamped) in the driver; and ``--ray`` evaluate handed to local processes
+    (``ProcessExecutor``): each failed here."""
     args = {"evaluate": ["evaluate", "random", "--games", 4, "--max-shots", 20, "--num-envs", 2],
             "match": ["match", "random", "expert:rank=1", "--frames", 4, "--max-shots", 20, "--tables", 2],
             "ladder": ["ladder", "random", "expert:rank=1", "--frames-per-pair", 4, "--max-shots", 20, "--tables", 2,
                        "--out", tmp_path / "l"]}[what]
     driver, _, err = _run_pid(*args, "--json", "--ray", head.address, "--ray-chunk", 2)
-    _assert_on_workers(head, driver, _reported_pids(err))
+    _assert_on_workers(head, driver, *_reported(err))
 
 
 @needs_ray
 def test_training_steps_run_on_the_clusters_actors(head, tmp_path):
-    """The same for train --ray: the actors' steps ran in the cluster's workers (metadata.json's ray.worker_pids)."""
+    """The same for train --ray: the actors' steps ran in the cluster's workers (metadata.json's
+    ray.worker_pids and worker_ids). Planted once each: the actors made in the driver
+    (``RayExecutor.start`` hosting them here), and ``RayTrainer`` on local processes: each failed here."""
     driver, _, _ = _run_pid("train", "--shots", 16, "--num-envs", 2, "--seed", 1, "--no-progress", "--out",
                             tmp_path / "r", "--ray", head.address, "--ray-actors", 2)
     meta = json.loads((tmp_path / "r" / "metadata.json").read_text())
-    _assert_on_workers(head, driver, meta["ray"]["worker_pids"])
+    _assert_on_workers(head, driver, meta["ray"]["worker_pids"], len(meta["ray"]["worker_ids"]))
+    assert len(meta["ray"]["worker_pids"]) == 2  # one process per actor

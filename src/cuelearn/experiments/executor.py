@@ -28,7 +28,7 @@ The interface (``Executor``):
 
 Every result is stamped in the process that computed it (``Stamped``: its
 pid, and under Ray the Ray worker's id); the executor keeps them
-(``worker_pids``, ``stats``), so a test can tell that the work ran in the
+(``worker_pids``, ``worker_ids``, ``report()``), so a test can tell that the work ran in the
 workers and not in the driver (issue 19).
 """
 
@@ -132,6 +132,7 @@ class Executor:
         if self._t0 is not None:
             out["wall_s"] = round(time.perf_counter() - self._t0, 3)
         out["worker_pids"] = sorted(self.worker_pids)
+        out["worker_ids"] = len(self.worker_ids)  # distinct Ray workers (0 outside Ray)
         return out
 
     # ------------------------------------------------------------ the interface

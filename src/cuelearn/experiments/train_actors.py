@@ -265,6 +265,7 @@ class ActorTrainer(Trainer):
                        "actor_step_s": round(self.step_seconds, 3), "learn_s": round(self.learn_seconds, 3),
                        "wait_s": round(self.wait_seconds, 3),
                        "worker_pids": sorted(self.executor.worker_pids),
+                       "worker_ids": sorted(self.executor.worker_ids),  # Ray's worker ids (none outside Ray)
                        "rule": f"weights and confidence sent to the actors every {self.sync} steps"}
         return meta
 
