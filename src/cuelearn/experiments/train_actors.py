@@ -198,9 +198,8 @@ class ActorTrainer(Trainer):
         if K < 1:
             raise ValueError(f"--ray-sync must be at least 1, got {K}")
         if A > self._cpus:
-            raise ValueError(f"the run needs {A} actors (one CPU each) but the {self.executor.where} executor has "
-                             f"{self._cpus} CPUs" if self.executor.where != "ray" else
-                             f"the run needs {A} actors (one CPU each) but the Ray cluster has {self._cpus} CPUs")
+            where = "the Ray cluster" if self.executor.where == "ray" else f"the {self.executor.where} executor"
+            raise ValueError(f"the run needs {A} actors (one CPU each) but {where} has {self._cpus} CPUs")
         return A, K
 
     def _build(self) -> None:
