@@ -8,6 +8,12 @@ Every shot reply goes back to the player as a one-row ``Transition``: a
 learning network learns from it as ``cuelearn train`` does (its run's scheme,
 replay and expert), a playing network updates that table's confidence.
 
+A learning network learns through ``agents.network.online.OnlineLearning``,
+the browser game's learner's scheme: rehearsal of its starting choices,
+conservative steps, and a held-out check after every batch of shots that
+keeps what it learned only when it does not pot less (else a roll-back);
+the weights file holds the weights last kept.
+
 Learning (``player-node --learn``) writes an online run folder
 (``runs.RunFolder``, train's files and columns; ``first_hit`` is empty, the
 contract does not carry it; ``table`` is the table id), checkpointed every
@@ -81,7 +87,7 @@ class PlayerBrain(Brain):
     run folder of a learning player (None when it does not learn)."""
 
     def __init__(self, player, *, seed: int | None = None, run=None, source: str | None = None,
-                 resumed: dict | None = None):
+                 resumed: dict | None = None, tensors: dict | None = None):
         from cuelearn.encodings import ObservationEncoding
         from cuelearn.physics import get_table
 
@@ -99,11 +105,19 @@ class PlayerBrain(Brain):
         if resumed is not None:
             self.rng.bit_generator.state = resumed["rng"]
             self.shots, self.games, self.elapsed = int(resumed["shots"]), int(resumed["games"]), float(resumed["elapsed"])
+        self.online = None
+        if self.learning:
+            from cuelearn.agents.network.online import OnlineLearning
+
+            saved = None if resumed is None else resumed.get("gate")
+            self.online = OnlineLearning(player, state=saved, tensors=tensors)
         self.started = time.perf_counter()
 
     def describe(self) -> dict[str, Any]:
         d = self.player.describe()
         d.update(source=self.source, out=str(self.run.path) if self.run is not None else None)
+        if self.online is not None:
+            d.update(form=self.online.info())
         return d
 
     # ------------------------------------------------------------ playing
@@ -133,7 +147,8 @@ class PlayerBrain(Brain):
 
         obs, action, balls, slot, last = decision.context
         reward = float(reply["reward"])
-        updates = self.player.observe(Transition(obs[None], action[None], np.array([reward]),
+        observe = self.online.observe if self.online is not None else self.player.observe
+        updates = observe(Transition(obs[None], action[None], np.array([reward]),
                                                  None if balls is None else [balls], np.array([slot]),
                                                  np.array([bool(reply["white_potted"])])))
         if not self.learning:
@@ -169,11 +184,13 @@ class PlayerBrain(Brain):
 
         elapsed = self.elapsed + time.perf_counter() - self.started
         tensors, player_state = self.player.state_dict()
+        kept, gate = self.online.state_dict()
+        tensors.update(kept)
         r = self.player.reinforcement
         online = {"from": self.source, "node": "player-node --learn"}
         state = {"player": player_state, "rng": self.rng.bit_generator.state, "shots": self.shots,
-                 "games": self.games, "elapsed": elapsed, "online": online}
-        self.run.save(self.player, tensors, state, {
+                 "games": self.games, "elapsed": elapsed, "online": online, "gate": gate}
+        self.run.save(self.online, tensors, state, {
             "cuelearn_version": __version__, "shots": self.shots, "games": self.games, "elapsed_s": round(elapsed, 3),
             "shots_per_s": round(self.shots / elapsed, 1) if elapsed > 0 else None,
             "updates": self.player.learner.updates, "expert_calls": r.expert_calls,
@@ -215,7 +232,8 @@ def make_brain(spec: str, *, learn: bool = False, seed: int | None = None, out: 
             raise ValueError(f"{out_dir} already holds a training run; give --out another folder")
         player.load_state_dict(arrays, state["player"], source=f"checkpoint {out_dir}")
         run.open_logs(state["offsets"], state.get("crcs"))
-        return PlayerBrain(player, seed=seed, run=run, source=str(state["online"].get("from")), resumed=state)
+        return PlayerBrain(player, seed=seed, run=run, source=str(state["online"].get("from")), resumed=state,
+                           tensors=arrays)
     config = {}
     if (base / "config.json").is_file():
         saved = RunFolder(base).read_config()

@@ -16,6 +16,14 @@ scheme (``NetworkPlayer.observe``: its method, replay, mirrors, expert):
   shots only: a person's success does not make it surer of itself, so the
   confidence is put back after such a shot.
 
+It learns through ``agents.network.online.OnlineLearning`` (the learning
+player node's scheme too): the starting network's own choices rehearsed in
+its replay buffer, conservative steps, and after every ``batch_shots``
+shots a held-out check that keeps what it learned only when it pots no
+less on fixed held-out layouts than the weights kept before (and not less
+than where it started, beyond the interval); otherwise it rolls back. The
+check's figures are in ``info()["form"]`` (``/api/learner``).
+
 After every shot it learns from, the checkpoint (weights, momentum, replay,
 generators, counters), the weights and the metadata are written, each
 atomically, logs flushed first (``RunFolder.save``): a ``kill -9`` loses
@@ -32,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from ..agents import Transition, load_player
+from ..agents.network.online import OnlineConfig, OnlineLearning
 from ..runs import GameRow, RunFolder, ShotRow
 from ..runs.checkpoint import weights_path
 from ..configs import to_dict
@@ -57,7 +66,8 @@ class LearnerStore:
     be used; the folder stays locked (one server per folder) until ``close``.
     """
 
-    def __init__(self, folder, source=None, seed: int = 0, table: str = "pool-7ft") -> None:
+    def __init__(self, folder, source=None, seed: int = 0, table: str = "pool-7ft",
+                 online: OnlineConfig | None = None) -> None:
         self.folder = Path(folder)
         self.table = table
         self.run = RunFolder(self.folder)
@@ -74,6 +84,7 @@ class LearnerStore:
             self.source = _source_id(source)
             self.player = load_player(str(source), learn=True, seed=seed, table=self.table)
             self.player.name = "learner"
+            self.online = OnlineLearning(self.player, online)
             config = {}
             base = weights_path(source).parent
             if (base / "config.json").is_file():
@@ -102,6 +113,9 @@ class LearnerStore:
             self.player = load_player(where, learn=True, seed=seed, table=self.table)
             self.player.name = "learner"
             self.player.load_state_dict(arrays, state["player"], source=f"checkpoint {run.checkpoint_file}")
+            # a learner saved before online learning was gated starts its gate here
+            saved = state.get("gate")
+            self.online = OnlineLearning(self.player, None if saved else online, state=saved, tensors=arrays)
             self.counts = {k: int(play.get(k, 0)) for k in self.counts}
             self.elapsed = float(play.get("elapsed", 0.0))
             run.open_logs(state["offsets"], state.get("crcs"))
@@ -120,7 +134,7 @@ class LearnerStore:
         p = self.player
         confidence = p.exploration.confidence
         white = None if outcome is None else np.array([bool(outcome.white_potted)])
-        upd = p.observe(Transition(np.asarray(obs)[None], np.asarray(action)[None], np.array([float(reward)]),
+        upd = self.online.observe(Transition(np.asarray(obs)[None], np.asarray(action)[None], np.array([float(reward)]),
                                    None if balls is None else [balls], np.array([0]), white))[0]
         if by == "human":
             p.exploration.confidence = confidence
@@ -148,7 +162,7 @@ class LearnerStore:
         return {"shots": p.shots, "updates": p.learner.updates, "confidence": round(p.exploration.confidence, 5),
                 "learned_human": self.counts["human"], "learned_ai": self.counts["ai"],
                 "frames": self.counts["frames"], "method": p.config.reinforcement.method, "from": self.source,
-                "folder": str(self.folder)}
+                "folder": str(self.folder), "form": self.online.info()}
 
     def save(self) -> None:
         """Checkpoint, weights and metadata, each atomically (logs flushed first)."""
@@ -157,12 +171,14 @@ class LearnerStore:
         p = self.player
         elapsed = self.elapsed + time.perf_counter() - self.started
         tensors, player_state = p.state_dict()
+        kept, online = self.online.state_dict()
+        tensors.update(kept)
         play = dict(self.counts, **{"from": self.source, "elapsed": elapsed})
         meta = {"cuelearn_version": __version__, "by": "cuelearn play", "shots": p.shots, "updates": p.learner.updates,
                 "confidence": p.exploration.confidence, "learned_human": self.counts["human"],
                 "learned_ai": self.counts["ai"], "frames": self.counts["frames"], "from": self.source,
                 "elapsed_s": round(elapsed, 3)}
-        self.run.save(p, tensors, {"player": player_state, "play": play}, meta)
+        self.run.save(self.online, tensors, {"player": player_state, "play": play, "gate": online}, meta)
 
     def close(self) -> None:
         self.run.close()

@@ -177,6 +177,19 @@ class Reinforcement:
             replayed = self._replay()
         return Update(source, loss, replayed)
 
+    def rehearse(self, obs: np.ndarray, balls=None) -> int:
+        """Store the network's own outputs for the states ``obs`` (B, ...) as
+        replay targets: rehearsal of what it already knows, so that online
+        steps replay it beside what they learn (``online.OnlineLearning``).
+        Returns the targets stored (0 without a replay buffer)."""
+        if self.replay_size == 0:
+            return 0
+        out = self.learner.predict(obs)
+        n = min(len(out), self.replay_size)
+        for o, t in zip(np.asarray(obs)[:n], out[:n]):
+            self._store(o, t)
+        return n
+
     def _replays(self, source: str) -> bool:
         """Whether a target from ``source`` ("played" or "expert") goes to the replay buffer."""
         if self.replay_targets == "all":
@@ -305,6 +318,24 @@ class CandidateReinforcement:
                     replayed += self.replay_batch
             updates.append(Update(source, loss, replayed))
         return updates
+
+    def rehearse(self, obs, balls) -> int:
+        """Store the scorer's own choices on the tables ``balls`` (its best
+        candidate, that candidate's correction and power) as replay targets:
+        rehearsal of what it already knows (``online.OnlineLearning``).
+        Returns the targets stored (0 without a replay buffer)."""
+        if self.replay_size == 0:
+            return 0
+        X, mask, *_ = self.features(list(balls))
+        logits, dphi, power = self.net.outputs(X, mask)
+        n = 0
+        for i in np.flatnonzero(mask.any(axis=1))[:self.replay_size]:
+            c = int(np.argmax(logits[i]))
+            k = self.replay_count % self.replay_size
+            self._X[k], self._mask[k], self._t[k] = X[i], mask[i], (c, float(dphi[i, c]), float(power[i, c]))
+            self.replay_count += 1
+            n += 1
+        return n
 
     def _step(self, X, mask, t) -> float:
         return self.net.step(X, mask, t[:, 0].astype(np.int64), t[:, 1], t[:, 2])

@@ -185,6 +185,9 @@ class Learner:
     updates: int = 0
     params: np.ndarray = field(init=False, repr=False)
     velocity: np.ndarray = field(init=False, repr=False)
+    # a multiplier of the learning rate, set at run time (not saved): online learning's conservative steps
+    # (``online.OnlineLearning``); 1 in training
+    step_scale = 1.0
 
     def __post_init__(self) -> None:
         c = self.config
@@ -243,7 +246,7 @@ class Learner:
         x = as_input(obs, self.config.input_size)
         t = np.ascontiguousarray(np.asarray(target, dtype=np.float32).reshape(x.shape[0], self.config.output_size))
         loss = _step(self.params, self.velocity, self.sizes, self.w_off, self.b_off, self.a_off, x, t,
-                     self.config.center_inputs, self._hidden, np.float32(self.config.learning_rate),
+                     self.config.center_inputs, self._hidden, np.float32(self.config.learning_rate * self.step_scale),
                      np.float32(self.config.momentum))
         self.updates += 1
         return float(loss)

@@ -55,6 +55,9 @@ class CandidateNet:
 
     BETAS = (0.9, 0.999)
     EPS = 1e-8
+    # a multiplier of the learning rate, set at run time (not saved): online learning's conservative steps
+    # (``online.OnlineLearning``); 1 in training
+    step_scale = 1.0
 
     def __post_init__(self) -> None:
         sizes = (self.config.n_features, *self.config.hidden, 3)
@@ -123,7 +126,7 @@ class CandidateNet:
         flat = [x for pair in reversed(grads) for x in pair]
         self.updates += 1
         b1, b2 = self.BETAS
-        lr = self.config.learning_rate * math.sqrt(1 - b2 ** self.updates) / (1 - b1 ** self.updates)
+        lr = self.config.learning_rate * self.step_scale * math.sqrt(1 - b2 ** self.updates) / (1 - b1 ** self.updates)
         for prm, gr, m, v in zip(self.params, flat, self.m, self.v):
             m *= b1
             m += (1 - b1) * gr

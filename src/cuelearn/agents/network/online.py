@@ -1,0 +1,280 @@
+"""Online learning that does not make a network worse: the one scheme of the
+browser game's learner (``play.learner.LearnerStore``) and of a learning
+player node (``nodes.brain.PlayerBrain``).
+
+Learning from a person's and its own shots one at a time, as training does,
+made the shipped taught network worse within 20 shots (issue 22: 90.2% of
+shots potting a red fell to 83.3%). The cause: a network loaded from a
+weights file starts with an empty replay buffer and a cold optimiser, so
+each online step replays the same few targets and moves every weight by
+about the full learning rate. ``OnlineLearning`` wraps a learning
+``NetworkPlayer`` with three guards:
+
+* **Rehearsal**: a new learner's replay buffer is filled with the starting
+  network's own choices on ``rehearsal`` random layouts (``rehearse`` of
+  its reinforcement), so every online step replays what it already knew
+  beside what it learns.
+* **Conservative steps**: the learning rate is multiplied by ``step_scale``
+  while learning online.
+* **A held-out gate**: after every ``batch_shots`` shots learned, the
+  network (the candidate) plays one shot on each of ``gate_layouts`` fixed
+  held-out layouts (``HeldOutGate``: random layouts with 1 to 15 reds, drawn
+  from a stream no training or evaluation draws from), as it plays in a
+  game. It is kept when it pots on at least as many of them as the weights
+  last kept did, less ``tolerance`` of the layouts, and, against the weights
+  it started from, no worse beyond the paired 95% interval; otherwise it is
+  rolled back to the weights kept (network, optimiser, replay buffer and its
+  generator; the shot counters and the confidence go on). Each check's
+  figures (pot rates with Wilson intervals, the paired difference to the
+  start with its interval) are kept in ``history``; ``info`` gives the last.
+
+Between checks the player plays with what it has learned since the last
+one. ``save_weights`` writes the weights last kept (what ``cuelearn
+evaluate`` of the online run folder measures); ``state_dict`` carries the
+kept weights and the gate's state into the run's checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ...runs.checkpoint import save_weights as _save_weights
+from ..interface import Transition, Update
+
+__all__ = ["OnlineConfig", "HeldOutGate", "OnlineLearning", "wilson_interval", "paired_interval"]
+
+# the entropy words of the gate's and the rehearsal's layout streams (no other stream uses them)
+GATE_STREAM = int.from_bytes(b"online-gate", "big")
+REHEARSAL_STREAM = int.from_bytes(b"online-rehearsal", "big")
+Z95 = 1.959964  # the normal quantile of a two-sided 95% interval
+ACCEPTED = "accepted."  # the prefix of the kept weights' tensors in a checkpoint
+
+
+@dataclass(frozen=True)
+class OnlineConfig:
+    """How an online learner is kept safe (module docstring)."""
+
+    batch_shots: int = 10       # shots learned between two gate checks
+    gate_layouts: int = 256     # held-out layouts of a check (one shot each)
+    tolerance: float = 0.0      # fraction of the gate's layouts a candidate may lose against the weights kept
+    step_scale: float = 0.25    # the learning rate's multiplier online
+    rehearsal: int = 2000       # the starting network's own choices put in its replay buffer (layouts)
+    seed: int = 0               # the gate's and the rehearsal's layouts
+
+    def __post_init__(self) -> None:
+        if self.batch_shots < 1 or self.gate_layouts < 8 or self.rehearsal < 0:
+            raise ValueError("an online learner needs batch_shots >= 1, gate_layouts >= 8 and rehearsal >= 0")
+        if not 0.0 <= self.tolerance < 1.0 or not 0.0 < self.step_scale <= 1.0:
+            raise ValueError("an online learner needs tolerance in [0, 1) and step_scale in (0, 1]")
+
+
+def wilson_interval(k: int, n: int) -> list[float]:
+    """The 95% Wilson score interval of k successes in n trials."""
+    if n == 0:
+        return [math.nan, math.nan]
+    p = k / n
+    d = 1 + Z95 ** 2 / n
+    c = (p + Z95 ** 2 / (2 * n)) / d
+    h = Z95 * math.sqrt(p * (1 - p) / n + Z95 ** 2 / (4 * n * n)) / d
+    return [max(0.0, c - h), min(1.0, c + h)]
+
+
+def paired_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """Mean of a - b over paired layouts (0/1 outcomes) and its normal 95% interval."""
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    m = float(d.mean())
+    se = float(d.std(ddof=1)) / math.sqrt(d.size) if d.size > 1 else 0.0
+    return m, m - Z95 * se, m + Z95 * se
+
+
+def _layouts(word: int, seed: int, n: int, table: str):
+    """n random layouts with 1..15 reds (the reds left over a game), from their own stream."""
+    from ...game import N_REDS, random_layout
+
+    rng = np.random.default_rng(np.random.SeedSequence([word, int(seed)]))
+    return [random_layout(rng, table, n_reds=int(rng.integers(1, N_REDS + 1))) for _ in range(int(n))]
+
+
+def _tables(layouts, player):
+    """A vector env holding ``layouts`` (one table each), and its state (to put back before each check)."""
+    from ...env.vector_env import PoolVectorEnv
+
+    env = PoolVectorEnv(len(layouts), observation=player.observation, action=player.action, table=player.table,
+                        max_speed=player.max_speed)
+    for i, lay in enumerate(layouts):
+        mask = np.zeros(len(layouts), dtype=bool)
+        mask[i] = True
+        env.reset(seed=[0] * len(layouts), options={"layout": lay, "reset_mask": mask})
+    return env
+
+
+class HeldOutGate:
+    """One shot on each of a fixed set of held-out layouts, played as the
+    player plays in a game (a playing twin sharing its network: lookahead
+    on, its rank and starting confidence; the shot noise from one fixed
+    generator, so two checks differ only where the network's shots do).
+    ``outcomes()``: per layout, whether the shot potted a red (evaluation's
+    ``pot_rate`` counts the same)."""
+
+    def __init__(self, player, layouts: int = 256, seed: int = 0) -> None:
+        self.player = player
+        self.seed = int(seed)
+        self.twin = type(player)(player.config, player.learner, learning=False, rank=player.rank,
+                                 greedy=player.greedy, confidence=player.exploration.confidence)
+        self.env = _tables(_layouts(GATE_STREAM, seed, layouts, player.table), player)
+        self.state = self.env.get_state()
+        self.n = int(layouts)
+
+    def outcomes(self) -> np.ndarray:
+        env, twin = self.env, self.twin
+        twin._start_confidence = self.player.exploration.confidence  # as a weights file of it would start
+        twin.reset()
+        env.set_state(*self.state)
+        obs = env.observations()
+        balls = env.balls() if twin.needs_balls else None
+        actions = twin.act(obs, balls, np.random.default_rng([GATE_STREAM, self.seed, 1]))
+        _, _, _, _, info = env.step(np.asarray(actions, dtype=np.float32))
+        return np.array([len(p) > 0 for p in info["potted"]], dtype=bool)
+
+
+def _copy(tensors: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k: np.array(v, copy=True) for k, v in tensors.items()}
+
+
+class OnlineLearning:
+    """A learning ``NetworkPlayer`` kept from getting worse (module docstring).
+
+    ``state``: what ``state_dict`` returned (continue a learner), None to
+    start one from the player as it is (rehearsal, the start's gate figures).
+    ``tensors``: the checkpoint's tensors, holding the kept weights.
+    """
+
+    def __init__(self, player, config: OnlineConfig | None = None, *, state: dict | None = None,
+                 tensors: dict | None = None) -> None:
+        if not player.learning:
+            raise ValueError("online learning needs a learning player (load_player(spec, learn=True))")
+        if state is not None:
+            config = OnlineConfig(**state["config"])
+        self.config = config if config is not None else OnlineConfig()
+        self.player = player
+        player.learner.step_scale = self.config.step_scale
+        self.gate = HeldOutGate(player, self.config.gate_layouts, self.config.seed)
+        if state is None:
+            self.rehearsed = self._rehearse()
+            self.start = self.kept = self.gate.outcomes()
+            self.pending = 0
+            self.checks = self.kept_count = 0
+            self.history: list[dict] = [self._figures(self.start, kept=True)]
+            self._snapshot()
+        else:
+            self.rehearsed = int(state["rehearsed"])
+            self.start = np.array(state["start"], dtype=bool)
+            self.kept = np.array(state["kept"], dtype=bool)
+            self.pending, self.checks, self.kept_count = (int(state[k]) for k in ("pending", "checks", "kept_count"))
+            self.history = list(state["history"])
+            arrays = {k[len(ACCEPTED):]: v for k, v in (tensors or {}).items() if k.startswith(ACCEPTED)}
+            self._accepted = (arrays, dict(state["accepted"]))
+            if not self.pending:
+                self._snapshot()
+
+    # ------------------------------------------------------------ learning
+    def _rehearse(self) -> int:
+        p = self.player
+        r = p.reinforcement
+        if self.config.rehearsal == 0 or getattr(r, "replay_size", 0) == 0 or r.replay_count > 0:
+            return 0
+        env = _tables(_layouts(REHEARSAL_STREAM, self.config.seed, self.config.rehearsal, p.table), p)
+        balls = env.balls()
+        return r.rehearse(env.observations(), balls)
+
+    def observe(self, t: Transition) -> list[Update]:
+        """Learn the transition's rows (``NetworkPlayer.observe``); a check when a batch is full."""
+        out = self.player.observe(t)
+        self.pending += len(out)
+        if self.pending >= self.config.batch_shots:
+            self.check()
+        return out
+
+    def check(self) -> dict:
+        """The gate (module docstring): keep the candidate or roll back. Returns the check's figures."""
+        cand = self.gate.outcomes()
+        self.checks += 1
+        n = cand.size
+        lost = int(self.kept.sum()) - int(cand.sum())
+        _, _, hi = paired_interval(cand, self.start)
+        keep = lost <= self.config.tolerance * n and hi >= 0.0
+        if keep:
+            self.kept = cand
+            self.kept_count += 1
+            self._snapshot()
+        else:
+            self._roll_back()
+        self.pending = 0
+        fig = self._figures(cand, kept=keep)
+        self.history.append(fig)
+        return fig
+
+    def _figures(self, outcomes: np.ndarray, kept: bool) -> dict:
+        n = int(outcomes.size)
+        k = int(outcomes.sum())
+        m, lo, hi = paired_interval(outcomes, self.start)
+        return {"shots": int(self.player.shots), "kept": bool(kept), "layouts": n, "pot_rate": k / n,
+                "ci95": wilson_interval(k, n), "start_pot_rate": float(self.start.mean()),
+                "start_ci95": wilson_interval(int(self.start.sum()), n), "vs_start": m, "vs_start_ci95": [lo, hi]}
+
+    def _snapshot(self) -> None:
+        """The kept state: network and optimiser, replay buffer, its count and generator."""
+        p = self.player
+        r = p.reinforcement
+        tensors = _copy(p.learner.tensors())
+        tensors.update(_copy(r.replay_arrays()))
+        self._accepted = (tensors, {"updates": int(p.learner.updates), "replay_count": int(r.replay_count),
+                                    "replay_rng": r.rng.bit_generator.state})
+
+    def _roll_back(self) -> None:
+        p = self.player
+        r = p.reinforcement
+        tensors, s = self._accepted
+        p.learner.load_tensors(tensors, source="the kept weights")
+        p.learner.updates = int(s["updates"])
+        r.rng.bit_generator.state = s["replay_rng"]
+        if tensors.keys() & r.replay_arrays().keys():
+            r.load_replay(_copy(tensors), int(s["replay_count"]))
+        else:  # continued from a checkpoint (which keeps no second buffer): forget the rows stored since
+            r.replay_count = int(s["replay_count"])
+
+    # ------------------------------------------------------------ files
+    def save_weights(self, path) -> None:
+        """The weights last kept, as ``NetworkPlayer.save_weights`` writes a player's."""
+        tensors = self._accepted[0]
+        learner = self.player.learner
+
+        class _Kept:
+            config = learner.config
+
+            @staticmethod
+            def tensors():
+                return {k: v for k, v in tensors.items() if k.startswith("model.")}
+
+        _save_weights(path, _Kept, self.player.weights_info())
+
+    def state_dict(self) -> tuple[dict[str, np.ndarray], dict]:
+        """(tensors, JSON state) for the run's checkpoint: the kept network and the gate's state
+        (the kept replay buffer is not written: after a restart, a roll-back forgets the rows stored
+        since by their count)."""
+        tensors, s = self._accepted
+        out = {ACCEPTED + k: v for k, v in tensors.items() if not k.startswith("replay.")}
+        state = {"config": asdict(self.config), "rehearsed": self.rehearsed, "start": self.start.tolist(),
+                 "kept": self.kept.tolist(), "pending": self.pending, "checks": self.checks,
+                 "kept_count": self.kept_count, "history": self.history[-50:], "accepted": s}
+        return out, state
+
+    def info(self) -> dict:
+        """The learner's measured form: the last check's figures and the counts of checks."""
+        last = dict(self.history[-1])
+        return {"checks": self.checks, "kept": self.kept_count, "rolled_back": self.checks - self.kept_count,
+                "pending": self.pending, "batch_shots": self.config.batch_shots, "last": last,
+                "kept_pot_rate": float(self.kept.mean()), "start_pot_rate": float(self.start.mean())}
