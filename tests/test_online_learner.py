@@ -97,3 +97,63 @@ def test_a_persons_scoring_shot_learned_is_preferred_more_on_its_state(tmp_path,
             assert after > before, (before, after)
     finally:
         store.close()
+
+
+def _play_online(online: OnlineLearning, shots: int, seed: int) -> None:
+    """The learner plays ``shots`` shots of its own on 16 random-layout tables and learns
+    each, one row at a time as the server hands them over (``OnlineLearning.observe``)."""
+    from cuelearn.env.vector_env import PoolVectorEnv
+
+    p = online.player
+    env = PoolVectorEnv(16, observation=p.observation, action=p.action, table=p.table, layout="random",
+                        max_speed=p.max_speed)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    resetting = np.zeros(16, dtype=bool)  # the step after a game's end resets its table: nothing to learn
+    n = 0
+    while n < shots:
+        balls = env.balls()
+        actions = p.act(obs, balls, rng)
+        nxt, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
+        for i in np.flatnonzero(~resetting)[:shots - n]:
+            online.observe(Transition(obs[i:i + 1], actions[i:i + 1], rewards[i:i + 1], [balls[i]], np.array([0]),
+                                      np.asarray(info["white_potted"][i:i + 1], dtype=bool)))
+            n += 1
+        resetting = np.asarray(terms) | np.asarray(truncs)
+        obs = nxt
+
+
+def test_the_gate_keeps_a_right_sign_learner_and_refuses_a_wrong_sign_one():
+    """200 online shots each (10 checks of 20 shots on 128 held-out layouts).
+
+    Right sign: updates are kept (at least one check of ten) and its pot rate on 256 other held-out
+    layouts (an independent gate, seed 1) is not below the start's beyond the paired 95% interval
+    (one shot a layout, the same shot noise before and after, so only changed shots count).
+    Wrong sign (the same learner stepping up its loss): every check refuses it, its candidates pot
+    less than the start on the gate, and its kept weights are bit for bit the start's.
+
+    Sizes: 128 gate layouts give a Wilson interval of about +-4 points at a 95% pot rate, but the
+    decision is paired (the candidate against the kept weights on the same layouts with the same
+    noise), so it turns on the few layouts whose shot changed; 200 shots is 10 checks, enough for a
+    right-sign learner to have one kept and a wrong-sign one to have shown, ten times over, that
+    its steps lose pots. About 30 s a learner on one loaded core."""
+    config = dict(batch_shots=20, gate_layouts=128, rehearsal=500)
+    right, wrong = _learner(0, **config), _learner(0, **config)
+    wrong.player.learner.step_scale = -wrong.player.learner.step_scale
+    start = {k: v.copy() for k, v in wrong.player.learner.tensors().items() if k.startswith("model.")}
+    judge = HeldOutGate(right.player, layouts=256, seed=1)
+    before = judge.outcomes()
+
+    _play_online(right, 200, seed=11)
+    assert right.checks == 10 and right.pending == 0
+    assert right.kept_count >= 1, right.history
+    after = judge.outcomes()
+    m, lo, hi = paired_interval(after, before)
+    assert hi >= 0.0, (before.mean(), after.mean(), m, lo, hi)
+
+    _play_online(wrong, 200, seed=11)
+    assert wrong.checks == 10 and wrong.kept_count == 0, wrong.history
+    assert max(h["vs_start"] for h in wrong.history[1:]) < 0.0
+    for k, v in wrong.player.learner.tensors().items():
+        if k.startswith("model."):
+            np.testing.assert_array_equal(v, start[k])
