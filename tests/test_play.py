@@ -437,7 +437,10 @@ def test_the_learner_learns_from_a_human_scoring_shot_only(tmp_path, learner_run
         while s.turn == "ai" and not s.over:
             s.ai_shot()
         assert store.counts["ai"] >= 1
-        w1 = read_safetensors(weights)[0]
+        # what it learned is in the checkpoint's network at once; the weights file holds the weights
+        # the held-out gate last kept (agents.network.online)
+        w1 = {k: v for k, v in load_checkpoint(store.folder / "checkpoint.safetensors")[0].items()
+              if k.startswith("model.")}
         shots1 = store.player.shots
         conf1 = store.player.exploration.confidence
         # a scoring shot is learned (positive reinforcement on it), and saved at once
@@ -446,9 +449,9 @@ def test_the_learner_learns_from_a_human_scoring_shot_only(tmp_path, learner_run
         assert msgs[0]["reward"] > 0
         assert store.counts["human"] == 1 and store.player.shots == shots1 + 1
         assert store.player.exploration.confidence == conf1  # a person's success is not the learner's
-        w2 = read_safetensors(weights)[0]
-        assert any(not np.array_equal(w1[k], w2[k]) for k in w1)
         tensors, ck = load_checkpoint(store.folder / "checkpoint.safetensors")
+        w2 = {k: v for k, v in tensors.items() if k in w1}
+        assert any(not np.array_equal(w1[k], w2[k]) for k in w1)
         assert ck["play"]["human"] == 1 and ck["player"]["shots"] == shots1 + 1
         rows = (store.folder / "shots.csv").read_text().splitlines()
         assert rows[0].startswith("shot,") and rows[-1].split(",")[13] == "human"

@@ -186,9 +186,16 @@ class OnlineLearning:
         r = p.reinforcement
         if self.config.rehearsal == 0 or getattr(r, "replay_size", 0) == 0 or r.replay_count > 0:
             return 0
-        env = _tables(_layouts(REHEARSAL_STREAM, self.config.seed, self.config.rehearsal, p.table), p)
-        balls = env.balls()
-        return r.rehearse(env.observations(), balls)
+        from ...encodings import ObservationEncoding, balls_from_arrays
+        from ...physics import get_table
+
+        states = [lay.to_state() for lay in _layouts(REHEARSAL_STREAM, self.config.seed, self.config.rehearsal,
+                                                     p.table)]
+        pos = np.stack([s.pos for s in states])
+        motion = np.stack([s.motion for s in states])
+        table = get_table(p.table)
+        obs = ObservationEncoding(p.observation, table).encode_batch(pos, motion)
+        return r.rehearse(obs, balls_from_arrays(pos, motion, table))
 
     def observe(self, t: Transition) -> list[Update]:
         """Learn the transition's rows (``NetworkPlayer.observe``); a check when a batch is full."""
