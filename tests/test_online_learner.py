@@ -157,3 +157,47 @@ def test_the_gate_keeps_a_right_sign_learner_and_refuses_a_wrong_sign_one():
     for k, v in wrong.player.learner.tensors().items():
         if k.startswith("model."):
             np.testing.assert_array_equal(v, start[k])
+
+
+def test_the_learners_form_is_in_its_info_and_survives_a_restart(tmp_path):
+    """``/api/learner`` answers ``LearnerStore.info()``: its ``form`` holds the gate's latest
+    figures (the kept weights' held-out pot rate against the start's, with intervals); the state
+    message's ``ai`` (the page's learner line) carries the short form. A restart on the folder
+    continues the gate (its start, its checks) and the weights file holds the kept weights."""
+    from cuelearn.agents import NetworkPlayer
+    from cuelearn.play.learner import LearnerStore
+    from cuelearn.play.opponents import LearnerOpponent
+
+    folder = tmp_path / "learner"
+    store = LearnerStore(folder, TAUGHT, online=OnlineConfig(batch_shots=2, gate_layouts=32, rehearsal=0))
+    try:
+        p = store.player
+        obs, balls, power, angle, reward, _ = _a_scoring_shot_it_does_not_prefer(p)
+        action = encode_shots([power], [angle], p.action)[0]
+        form = store.info()["form"]
+        assert form["checks"] == 0 and form["last"]["layouts"] == 32
+        for _ in range(2):
+            store.learn(obs, action, reward, balls, by="human")
+        form = store.info()["form"]
+        assert form["checks"] == 1 and form["kept"] + form["rolled_back"] == 1 and form["pending"] == 0
+        last = form["last"]
+        assert last["shots"] == p.shots and last["ci95"][0] <= last["pot_rate"] <= last["ci95"][1]
+        assert last["vs_start_ci95"][0] <= last["vs_start"] <= last["vs_start_ci95"][1]
+        assert 0.0 < form["start_pot_rate"] <= 1.0
+        short = LearnerOpponent(store).describe()["form"]
+        assert short == {"pot_rate": round(form["kept_pot_rate"], 4), "start_pot_rate": round(form["start_pot_rate"], 4),
+                         "layouts": 32, "checks": 1, "kept": form["kept"]}
+        kept = {k: v for k, v in store.online._accepted[0].items() if k.startswith("model.")}
+        start = store.online.start.copy()
+    finally:
+        store.close()
+    on_disk = NetworkPlayer.from_weights(folder).learner.tensors()
+    for k, v in kept.items():
+        np.testing.assert_array_equal(on_disk[k], v)
+    again = LearnerStore(folder)
+    try:
+        assert again.online.checks == 1 and again.online.config.batch_shots == 2
+        np.testing.assert_array_equal(again.online.start, start)
+        assert again.info()["form"]["last"] == form["last"]
+    finally:
+        again.close()

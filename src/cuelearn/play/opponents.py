@@ -238,7 +238,11 @@ class LearnerOpponent(Opponent):
 
     def describe(self) -> dict[str, Any]:
         info = self.store.info()
-        return {k: info[k] for k in ("shots", "updates", "confidence", "learned_human", "learned_ai", "frames")}
+        out = {k: info[k] for k in ("shots", "updates", "confidence", "learned_human", "learned_ai", "frames")}
+        f = info["form"]  # the held-out gate's figures (agents.network.online): its form against its start
+        out["form"] = {"pot_rate": round(f["kept_pot_rate"], 4), "start_pot_rate": round(f["start_pot_rate"], 4),
+                       "layouts": f["last"]["layouts"], "checks": f["checks"], "kept": f["kept"]}
+        return out
 
 
 # The keys a client (a WebSocket message) may set on a builtin player; every other key is the server's.

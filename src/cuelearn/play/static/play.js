@@ -183,6 +183,8 @@
     const parts = [label ? label.label : m.opponent];
     if (ai.playing) parts.push(`playing ${ai.playing}; your rating estimate ${ai.estimate} Elo after ${ai.frames} frames`);
     if (ai.shots !== undefined) parts.push(`learned from ${ai.shots} shots (${ai.learned_human} of yours), confidence ${ai.confidence}`);
+    if (ai.form) parts.push(`pots ${(100 * ai.form.pot_rate).toFixed(1)}% of ${ai.form.layouts} held-out shots, ` +
+                            `${(100 * ai.form.start_pot_rate).toFixed(1)}% at its start (${ai.form.kept} of ${ai.form.checks} updates kept)`);
     return parts.join(" — ");
   }
 
