@@ -43,8 +43,9 @@ def _probabilities(player, balls) -> np.ndarray:
 
 def _a_scoring_shot_it_does_not_prefer(player):
     """A layout, and a shot a person could play on it that pots a red: the
-    ghost-ball shot of a candidate the network ranks below its first choice,
-    checked by playing it. Returns (obs, balls, power, angle, reward, candidate)."""
+    ghost-ball shot of a candidate the network ranks below its first choice
+    (with a probability of at least 1%, so online learning does not skip it
+    as absurd), checked by playing it. Returns (obs, balls, power, angle, reward, candidate)."""
     from cuelearn.encodings import ObservationEncoding
     from cuelearn.physics import get_table
 
@@ -58,8 +59,9 @@ def _a_scoring_shot_it_does_not_prefer(player):
         X, mask, phi, *_ = player.features([balls])
         logits, dphi, power = player.learner.outputs(X, mask)
         order = np.argsort(-logits[0])
+        prob = _probabilities(player, balls)
         for c in order[1:4]:
-            if not mask[0, c]:
+            if not mask[0, c] or prob[c] < 0.01:
                 continue
             angle, pw = float(phi[0, c] + dphi[0, c]) % (2 * math.pi), float(power[0, c])
             g = PoolGame(player.table, lay)

@@ -240,6 +240,10 @@ class CandidateReinforcement:
         self.expert = make_expert(config.expert, config.max_speed, config.table)
         self.replay_size, self.target_steps, self.replay_batch = r.replay_size, r.target_steps, r.replay_batch
         self.replay_targets = r.replay_targets
+        # a target whose candidate the scorer gives less than this probability is not learned (0 in
+        # training; online learning sets it: one such target moved the choice on half of the held-out
+        # layouts, docs/play.md "The learner's form")
+        self.min_choice_probability = 0.0
         self.rng = rng
         self.expert_calls = 0
         self.replay_count = 0
@@ -297,6 +301,10 @@ class CandidateReinforcement:
                 updates.append(Update(None, float("nan")))
                 continue
             source, c, corr, pw = tg
+            if self.min_choice_probability > 0.0 and self._choice_probability(X[i], mask[i], c) < \
+                    self.min_choice_probability:
+                updates.append(Update(None, float("nan")))
+                continue
             stored = self.replay_size > 0 and (self.replay_targets == "all" or
                                                source == ("played" if self.replay_targets == "positive" else "expert"))
             Xs, ms, ts = X[i:i + 1], mask[i:i + 1], np.array([[c, corr, pw]], dtype=np.float32)
@@ -318,6 +326,13 @@ class CandidateReinforcement:
                     replayed += self.replay_batch
             updates.append(Update(source, loss, replayed))
         return updates
+
+    def _choice_probability(self, X, mask, c: int) -> float:
+        """The scorer's probability of candidate ``c`` on one table (features X (K, F), mask (K,))."""
+        logits, _, _ = self.net.outputs(X[None], mask[None])
+        z = logits[0] - logits[0][mask].max()
+        e = np.where(mask, np.exp(z), 0.0)
+        return float(e[c] / e.sum())
 
     def rehearse(self, obs, balls) -> int:
         """Store the scorer's own choices on the tables ``balls`` (its best

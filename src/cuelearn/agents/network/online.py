@@ -15,7 +15,10 @@ about the full learning rate. ``OnlineLearning`` wraps a learning
   its reinforcement), so every online step replays what it already knew
   beside what it learns.
 * **Conservative steps**: the learning rate is multiplied by ``step_scale``
-  while learning online.
+  while learning online, and the taught scorer learns no target whose
+  candidate it gives less than ``min_choice_probability`` (a person's pot
+  it finds absurd: a few such targets in one batch moved its choice on half
+  of the held-out layouts).
 * **A held-out gate**: after every ``batch_shots`` shots learned, the
   network (the candidate) plays one shot on each of ``gate_layouts`` fixed
   held-out layouts (``HeldOutGate``: random layouts with 1 to 15 reds, drawn
@@ -62,13 +65,16 @@ class OnlineConfig:
     tolerance: float = 0.0      # fraction of the gate's layouts a candidate may lose against the weights kept
     step_scale: float = 0.25    # the learning rate's multiplier online
     rehearsal: int = 2000       # the starting network's own choices put in its replay buffer (layouts)
+    min_choice_probability: float = 1e-3  # the taught scorer learns no target it gives a smaller probability
     seed: int = 0               # the gate's and the rehearsal's layouts
 
     def __post_init__(self) -> None:
         if self.batch_shots < 1 or self.gate_layouts < 8 or self.rehearsal < 0:
             raise ValueError("an online learner needs batch_shots >= 1, gate_layouts >= 8 and rehearsal >= 0")
-        if not 0.0 <= self.tolerance < 1.0 or not 0.0 < self.step_scale <= 1.0:
-            raise ValueError("an online learner needs tolerance in [0, 1) and step_scale in (0, 1]")
+        if not (0.0 <= self.tolerance < 1.0 and 0.0 < self.step_scale <= 1.0 and
+                0.0 <= self.min_choice_probability < 1.0):
+            raise ValueError("an online learner needs tolerance and min_choice_probability in [0, 1) and "
+                             "step_scale in (0, 1]")
 
 
 def wilson_interval(k: int, n: int) -> list[float]:
@@ -161,6 +167,8 @@ class OnlineLearning:
         self.config = config if config is not None else OnlineConfig()
         self.player = player
         player.learner.step_scale = self.config.step_scale
+        if hasattr(player.reinforcement, "min_choice_probability"):
+            player.reinforcement.min_choice_probability = self.config.min_choice_probability
         self.gate = HeldOutGate(player, self.config.gate_layouts, self.config.seed)
         if state is None:
             self.rehearsed = self._rehearse()
