@@ -134,7 +134,8 @@ def run(person_spec: str, marks: list[int], games: int, eval_seed: int, seed: in
         info = snaps[m]["info"]
         rows.append({"shots_learned": m, "learned_human": info["learned_human"], "learned_ai": info["learned_ai"],
                      "checks": info["form"]["checks"], "kept": info["form"]["kept"],
-                     "gate": info["form"]["last"] if not plain else None, **measure(snaps[m]["folder"])})
+                     "gate": info["form"]["last"] if not plain else None,
+                     "gate_kept_pot_rate": info["form"]["kept_pot_rate"], **measure(snaps[m]["folder"])})
     shutil.rmtree(tmp, ignore_errors=True)
     return {"person": person_spec, "learner": str(source), "plain": plain, "games": games, "eval_seed": eval_seed,
             "seed": seed, "frames": frame, "rows": rows, "start_s": round(start_s, 1), "play_s": round(play_s, 1),
@@ -160,8 +161,8 @@ def main(argv=None) -> int:
     for r in out["rows"]:
         p = r["pot_rate"]
         gate = r.get("gate")
-        extra = (f"  gate: {100 * gate['pot_rate']:.1f}% vs start {100 * gate['start_pot_rate']:.1f}% "
-                 f"({r['kept']}/{r['checks']} kept)") if gate else ""
+        extra = (f"  gate: kept weights {100 * r['gate_kept_pot_rate']:.1f}%, start {100 * gate['start_pot_rate']:.1f}% "
+                 f"of {gate['layouts']} layouts ({r['kept']}/{r['checks']} checks kept)") if gate else ""
         print(f"after {r['shots_learned']:4d} shots: pot {100 * p['mean']:.1f}% [{100 * p['ci95'][0]:.1f}, "
               f"{100 * p['ci95'][1]:.1f}]{extra}")
     print(f"check {out['check_s']}, learned shot {out['learned_shot_s']}, start {out['start_s']} s, "
