@@ -16,7 +16,8 @@ gate) are copied; each copy and the starting network are then measured as
 ``cuelearn evaluate DATA/learner --games 128 --seed 7`` measures them (whole
 games on held-out random layouts, pot rate with the cluster bootstrap's 95%
 interval). ``--plain``: the learning of before issue 22 (no rehearsal, the
-training learning rate, every update kept), for comparison.
+training learning rate, every target learned, every update kept), for
+comparison.
 
 Also reported: the gate's checks and how many were kept, the time of a check
 and of a learned shot (the server's game thread does both).
@@ -42,7 +43,7 @@ def _plain() -> None:
 
     import cuelearn.agents.network.online as ol
 
-    ol.OnlineConfig = functools.partial(ol.OnlineConfig, rehearsal=0, step_scale=1.0)
+    ol.OnlineConfig = functools.partial(ol.OnlineConfig, rehearsal=0, step_scale=1.0, min_choice_probability=0.0)
 
     def check(self):
         self.checks += 1

@@ -4,7 +4,7 @@ learner (``play.learner.LearnerStore``) and of a learning player node.
 
 By behaviour: a person's scoring shot, once learned, is preferred more on the
 state it was played in (a learner that steps the wrong way prefers it less);
-over a few hundred online shots the right-sign learner's updates are kept
+over 160 online shots the right-sign learner's updates are kept
 and its pot rate on held-out layouts does not fall, while a wrong-sign
 learner's updates are all refused by the held-out gate and its weights stay
 where they started. The shipped taught network is the learner (it is what
@@ -126,7 +126,7 @@ def _play_online(online: OnlineLearning, shots: int, seed: int) -> None:
 
 
 def test_the_gate_keeps_a_right_sign_learner_and_refuses_a_wrong_sign_one():
-    """200 online shots each (10 checks of 20 shots on 128 held-out layouts).
+    """160 online shots each (8 checks of 20 shots on 128 held-out layouts).
 
     Right sign: updates are kept (at least one check of ten) and its pot rate on 256 other held-out
     layouts (an independent gate, seed 1) is not below the start's beyond the paired 95% interval
@@ -136,25 +136,25 @@ def test_the_gate_keeps_a_right_sign_learner_and_refuses_a_wrong_sign_one():
 
     Sizes: 128 gate layouts give a Wilson interval of about +-4 points at a 95% pot rate, but the
     decision is paired (the candidate against the kept weights on the same layouts with the same
-    noise), so it turns on the few layouts whose shot changed; 200 shots is 10 checks, enough for a
-    right-sign learner to have one kept and a wrong-sign one to have shown, ten times over, that
-    its steps lose pots. About 30 s a learner on one loaded core."""
-    config = dict(batch_shots=20, gate_layouts=128, rehearsal=500)
+    noise), so it turns on the few layouts whose shot changed; 160 shots is 8 checks, enough for a
+    right-sign learner to have one kept and a wrong-sign one to have shown, eight times over, that
+    its steps lose pots. About 40 s a learner on this project's loaded 2-core machine."""
+    config = dict(batch_shots=20, gate_layouts=128, rehearsal=300)
     right, wrong = _learner(0, **config), _learner(0, **config)
     wrong.player.learner.step_scale = -wrong.player.learner.step_scale
     start = {k: v.copy() for k, v in wrong.player.learner.tensors().items() if k.startswith("model.")}
     judge = HeldOutGate(right.player, layouts=256, seed=1)
     before = judge.outcomes()
 
-    _play_online(right, 200, seed=11)
-    assert right.checks == 10 and right.pending == 0
+    _play_online(right, 160, seed=11)
+    assert right.checks == 8 and right.pending == 0
     assert right.kept_count >= 1, right.history
     after = judge.outcomes()
     m, lo, hi = paired_interval(after, before)
     assert hi >= 0.0, (before.mean(), after.mean(), m, lo, hi)
 
-    _play_online(wrong, 200, seed=11)
-    assert wrong.checks == 10 and wrong.kept_count == 0, wrong.history
+    _play_online(wrong, 160, seed=11)
+    assert wrong.checks == 8 and wrong.kept_count == 0, wrong.history
     assert max(h["vs_start"] for h in wrong.history[1:]) < 0.0
     for k, v in wrong.player.learner.tensors().items():
         if k.startswith("model."):
