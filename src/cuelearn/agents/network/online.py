@@ -46,6 +46,7 @@ import numpy as np
 
 from ...runs.checkpoint import save_weights as _save_weights
 from ..interface import Transition, Update
+from .candidates import CandidateFeatures
 
 __all__ = ["OnlineConfig", "HeldOutGate", "OnlineLearning", "wilson_interval", "paired_interval"]
 
@@ -133,17 +134,36 @@ class HeldOutGate:
         self.env = _tables(_layouts(GATE_STREAM, seed, layouts, player.table), player)
         self.state = self.env.get_state()
         self.n = int(layouts)
+        self.obs = self.env.observations()
+        self.balls = self.env.balls() if self.twin.needs_balls else None
+        if isinstance(getattr(self.twin, "features", None), CandidateFeatures):
+            self.twin.features = _SameTables(self.twin.features)
 
     def outcomes(self) -> np.ndarray:
         env, twin = self.env, self.twin
         twin._start_confidence = self.player.exploration.confidence  # as a weights file of it would start
         twin.reset()
         env.set_state(*self.state)
-        obs = env.observations()
-        balls = env.balls() if twin.needs_balls else None
-        actions = twin.act(obs, balls, np.random.default_rng([GATE_STREAM, self.seed, 1]))
+        actions = twin.act(self.obs, self.balls, np.random.default_rng([GATE_STREAM, self.seed, 1]))
         _, _, _, _, info = env.step(np.asarray(actions, dtype=np.float32))
         return np.array([len(p) > 0 for p in info["potted"]], dtype=bool)
+
+
+class _SameTables:
+    """The taught player's candidate features of the gate's tables, computed once: they depend on
+    the tables alone, not on the network (a check's time was 40% features)."""
+
+    def __init__(self, features: CandidateFeatures) -> None:
+        self.features = features
+        self.key = self.value = None
+
+    def __call__(self, balls):
+        if self.key is None or len(balls) != len(self.key) or any(a is not b for a, b in zip(balls, self.key)):
+            self.key, self.value = list(balls), self.features(balls)
+        return self.value
+
+    def __getattr__(self, name):
+        return getattr(self.features, name)
 
 
 def _copy(tensors: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
