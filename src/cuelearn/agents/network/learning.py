@@ -177,6 +177,19 @@ class Reinforcement:
             replayed = self._replay()
         return Update(source, loss, replayed)
 
+    def rehearse(self, obs: np.ndarray, balls=None) -> int:
+        """Store the network's own outputs for the states ``obs`` (B, ...) as
+        replay targets: rehearsal of what it already knows, so that online
+        steps replay it beside what they learn (``online.OnlineLearning``).
+        Returns the targets stored (0 without a replay buffer)."""
+        if self.replay_size == 0:
+            return 0
+        out = self.learner.predict(obs)
+        n = min(len(out), self.replay_size)
+        for o, t in zip(np.asarray(obs)[:n], out[:n]):
+            self._store(o, t)
+        return n
+
     def _replays(self, source: str) -> bool:
         """Whether a target from ``source`` ("played" or "expert") goes to the replay buffer."""
         if self.replay_targets == "all":
@@ -227,6 +240,10 @@ class CandidateReinforcement:
         self.expert = make_expert(config.expert, config.max_speed, config.table)
         self.replay_size, self.target_steps, self.replay_batch = r.replay_size, r.target_steps, r.replay_batch
         self.replay_targets = r.replay_targets
+        # a target whose candidate the scorer gives less than this probability is not learned (0 in
+        # training; online learning sets it: one such target moved the choice on half of the held-out
+        # layouts, docs/play.md "The learner's form")
+        self.min_choice_probability = 0.0
         self.rng = rng
         self.expert_calls = 0
         self.replay_count = 0
@@ -284,6 +301,10 @@ class CandidateReinforcement:
                 updates.append(Update(None, float("nan")))
                 continue
             source, c, corr, pw = tg
+            if self.min_choice_probability > 0.0 and self._choice_probability(X[i], mask[i], c) < \
+                    self.min_choice_probability:
+                updates.append(Update(None, float("nan")))
+                continue
             stored = self.replay_size > 0 and (self.replay_targets == "all" or
                                                source == ("played" if self.replay_targets == "positive" else "expert"))
             Xs, ms, ts = X[i:i + 1], mask[i:i + 1], np.array([[c, corr, pw]], dtype=np.float32)
@@ -305,6 +326,31 @@ class CandidateReinforcement:
                     replayed += self.replay_batch
             updates.append(Update(source, loss, replayed))
         return updates
+
+    def _choice_probability(self, X, mask, c: int) -> float:
+        """The scorer's probability of candidate ``c`` on one table (features X (K, F), mask (K,))."""
+        logits, _, _ = self.net.outputs(X[None], mask[None])
+        z = logits[0] - logits[0][mask].max()
+        e = np.where(mask, np.exp(z), 0.0)
+        return float(e[c] / e.sum())
+
+    def rehearse(self, obs, balls) -> int:
+        """Store the scorer's own choices on the tables ``balls`` (its best
+        candidate, that candidate's correction and power) as replay targets:
+        rehearsal of what it already knows (``online.OnlineLearning``).
+        Returns the targets stored (0 without a replay buffer)."""
+        if self.replay_size == 0:
+            return 0
+        X, mask, *_ = self.features(list(balls))
+        logits, dphi, power = self.net.outputs(X, mask)
+        n = 0
+        for i in np.flatnonzero(mask.any(axis=1))[:self.replay_size]:
+            c = int(np.argmax(logits[i]))
+            k = self.replay_count % self.replay_size
+            self._X[k], self._mask[k], self._t[k] = X[i], mask[i], (c, float(dphi[i, c]), float(power[i, c]))
+            self.replay_count += 1
+            n += 1
+        return n
 
     def _step(self, X, mask, t) -> float:
         return self.net.step(X, mask, t[:, 0].astype(np.int64), t[:, 1], t[:, 2])

@@ -1,0 +1,205 @@
+"""The online learner (issue 22 item 5, issue 19's "learns with the wrong sign"):
+``agents.network.online.OnlineLearning``, the scheme of the browser game's
+learner (``play.learner.LearnerStore``) and of a learning player node.
+
+By behaviour: a person's scoring shot, once learned, is preferred more on the
+state it was played in (a learner that steps the wrong way prefers it less);
+over 160 online shots the right-sign learner's updates are kept
+and its pot rate on held-out layouts does not fall, while a wrong-sign
+learner's updates are all refused by the held-out gate and its weights stay
+where they started. The shipped taught network is the learner (it is what
+``cuelearn play`` starts from).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cuelearn.agents import Transition, load_player
+from cuelearn.agents.loader import SHIPPED
+from cuelearn.agents.network.online import HeldOutGate, OnlineConfig, OnlineLearning, paired_interval
+from cuelearn.encodings import balls_from_arrays, encode_shots
+from cuelearn.game import PoolGame, random_layout
+
+TAUGHT = str(SHIPPED / "taught")
+
+
+def _learner(seed: int = 0, **config) -> OnlineLearning:
+    player = load_player(TAUGHT, learn=True, seed=seed)
+    return OnlineLearning(player, OnlineConfig(**config))
+
+
+def _probabilities(player, balls) -> np.ndarray:
+    """The scorer's softmax over the candidates of one table."""
+    X, mask, *_ = player.features([balls])
+    logits, _, _ = player.learner.outputs(X, mask)
+    z = logits[0] - logits[0][mask[0]].max()
+    p = np.where(mask[0], np.exp(z), 0.0)
+    return p / p.sum()
+
+
+def _a_scoring_shot_it_does_not_prefer(player):
+    """A layout, and a shot a person could play on it that pots a red: the
+    ghost-ball shot of a candidate the network ranks below its first choice
+    (with a probability of at least 1%, so online learning does not skip it
+    as absurd), checked by playing it. Returns (obs, balls, power, angle, reward, candidate)."""
+    from cuelearn.encodings import ObservationEncoding
+    from cuelearn.physics import get_table
+
+    table = get_table(player.table)
+    enc = ObservationEncoding(player.observation, table)
+    for seed in range(200):
+        lay = random_layout(seed, player.table, n_reds=6)
+        game = PoolGame(player.table, lay)
+        st = game.state
+        balls = balls_from_arrays(st.pos[None], st.motion[None], table)[0]
+        X, mask, phi, *_ = player.features([balls])
+        logits, dphi, power = player.learner.outputs(X, mask)
+        order = np.argsort(-logits[0])
+        prob = _probabilities(player, balls)
+        for c in order[1:4]:
+            if not mask[0, c] or prob[c] < 0.01:
+                continue
+            angle, pw = float(phi[0, c] + dphi[0, c]) % (2 * math.pi), float(power[0, c])
+            g = PoolGame(player.table, lay)
+            if g.play(pw, angle).reward > 0:
+                obs = enc.encode_batch(st.pos[None], st.motion[None])[0]
+                return obs, balls, pw, angle, 1.0, int(c)
+    raise AssertionError("no layout with a scoring second choice")  # pragma: no cover
+
+
+@pytest.mark.parametrize("wrong_sign", [False, True])
+def test_a_persons_scoring_shot_learned_is_preferred_more_on_its_state(tmp_path, wrong_sign):
+    """Through the server's own path (``LearnerStore.learn``, ``by="human"``):
+    the candidate the person scored with gets a higher probability on that
+    state. One shot moves the network little (conservative steps, rehearsal
+    replayed beside it), so the shot is learned 3 times; the probability of
+    that candidate rises (right sign) or falls (a learner stepping up its
+    loss, as issue 19's planted bug did)."""
+    from cuelearn.play.learner import LearnerStore
+
+    store = LearnerStore(tmp_path / "learner", TAUGHT, online=OnlineConfig(batch_shots=100, rehearsal=500))
+    try:
+        p = store.player
+        if wrong_sign:
+            p.learner.step_scale = -p.learner.step_scale
+        obs, balls, power, angle, reward, c = _a_scoring_shot_it_does_not_prefer(p)
+        before = _probabilities(p, balls)[c]
+        action = encode_shots([power], [angle], p.action)[0]
+        for _ in range(3):
+            store.learn(obs, action, reward, balls, by="human")
+        after = _probabilities(p, balls)[c]
+        assert store.counts["human"] == 3
+        if wrong_sign:
+            assert after < before
+        else:
+            assert after > before, (before, after)
+    finally:
+        store.close()
+
+
+def _play_online(online: OnlineLearning, shots: int, seed: int) -> None:
+    """The learner plays ``shots`` shots of its own on 16 random-layout tables and learns
+    each, one row at a time as the server hands them over (``OnlineLearning.observe``)."""
+    from cuelearn.env.vector_env import PoolVectorEnv
+
+    p = online.player
+    env = PoolVectorEnv(16, observation=p.observation, action=p.action, table=p.table, layout="random",
+                        max_speed=p.max_speed)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    resetting = np.zeros(16, dtype=bool)  # the step after a game's end resets its table: nothing to learn
+    n = 0
+    while n < shots:
+        balls = env.balls()
+        actions = p.act(obs, balls, rng)
+        nxt, rewards, terms, truncs, info = env.step(np.asarray(actions, dtype=np.float32))
+        for i in np.flatnonzero(~resetting)[:shots - n]:
+            online.observe(Transition(obs[i:i + 1], actions[i:i + 1], rewards[i:i + 1], [balls[i]], np.array([0]),
+                                      np.asarray(info["white_potted"][i:i + 1], dtype=bool)))
+            n += 1
+        resetting = np.asarray(terms) | np.asarray(truncs)
+        obs = nxt
+
+
+def test_the_gate_keeps_a_right_sign_learner_and_refuses_a_wrong_sign_one():
+    """160 online shots each (8 checks of 20 shots on 128 held-out layouts).
+
+    Right sign: updates are kept (at least one check of ten) and its pot rate on 256 other held-out
+    layouts (an independent gate, seed 1) is not below the start's beyond the paired 95% interval
+    (one shot a layout, the same shot noise before and after, so only changed shots count).
+    Wrong sign (the same learner stepping up its loss): every check refuses it, its candidates pot
+    less than the start on the gate, and its kept weights are bit for bit the start's.
+
+    Sizes: 128 gate layouts give a Wilson interval of about +-4 points at a 95% pot rate, but the
+    decision is paired (the candidate against the kept weights on the same layouts with the same
+    noise), so it turns on the few layouts whose shot changed; 160 shots is 8 checks, enough for a
+    right-sign learner to have one kept and a wrong-sign one to have shown, eight times over, that
+    its steps lose pots. About 40 s a learner on this project's loaded 2-core machine."""
+    config = dict(batch_shots=20, gate_layouts=128, rehearsal=300)
+    right, wrong = _learner(0, **config), _learner(0, **config)
+    wrong.player.learner.step_scale = -wrong.player.learner.step_scale
+    start = {k: v.copy() for k, v in wrong.player.learner.tensors().items() if k.startswith("model.")}
+    judge = HeldOutGate(right.player, layouts=256, seed=1)
+    before = judge.outcomes()
+
+    _play_online(right, 160, seed=11)
+    assert right.checks == 8 and right.pending == 0
+    assert right.kept_count >= 1, right.history
+    after = judge.outcomes()
+    m, lo, hi = paired_interval(after, before)
+    assert hi >= 0.0, (before.mean(), after.mean(), m, lo, hi)
+
+    _play_online(wrong, 160, seed=11)
+    assert wrong.checks == 8 and wrong.kept_count == 0, wrong.history
+    assert max(h["vs_start"] for h in wrong.history[1:]) < 0.0
+    for k, v in wrong.player.learner.tensors().items():
+        if k.startswith("model."):
+            np.testing.assert_array_equal(v, start[k])
+
+
+def test_the_learners_form_is_in_its_info_and_survives_a_restart(tmp_path):
+    """``/api/learner`` answers ``LearnerStore.info()``: its ``form`` holds the gate's latest
+    figures (the kept weights' held-out pot rate against the start's, with intervals); the state
+    message's ``ai`` (the page's learner line) carries the short form. A restart on the folder
+    continues the gate (its start, its checks) and the weights file holds the kept weights."""
+    from cuelearn.agents import NetworkPlayer
+    from cuelearn.play.learner import LearnerStore
+    from cuelearn.play.opponents import LearnerOpponent
+
+    folder = tmp_path / "learner"
+    store = LearnerStore(folder, TAUGHT, online=OnlineConfig(batch_shots=2, gate_layouts=32, rehearsal=0))
+    try:
+        p = store.player
+        obs, balls, power, angle, reward, _ = _a_scoring_shot_it_does_not_prefer(p)
+        action = encode_shots([power], [angle], p.action)[0]
+        form = store.info()["form"]
+        assert form["checks"] == 0 and form["last"]["layouts"] == 32
+        for _ in range(2):
+            store.learn(obs, action, reward, balls, by="human")
+        form = store.info()["form"]
+        assert form["checks"] == 1 and form["kept"] + form["rolled_back"] == 1 and form["pending"] == 0
+        last = form["last"]
+        assert last["shots"] == p.shots and last["ci95"][0] <= last["pot_rate"] <= last["ci95"][1]
+        assert last["vs_start_ci95"][0] <= last["vs_start"] <= last["vs_start_ci95"][1]
+        assert 0.0 < form["start_pot_rate"] <= 1.0
+        short = LearnerOpponent(store).describe()["form"]
+        assert short == {"pot_rate": round(form["kept_pot_rate"], 4), "start_pot_rate": round(form["start_pot_rate"], 4),
+                         "layouts": 32, "checks": 1, "kept": form["kept"]}
+        kept = {k: v for k, v in store.online._accepted[0].items() if k.startswith("model.")}
+        start = store.online.start.copy()
+    finally:
+        store.close()
+    on_disk = NetworkPlayer.from_weights(folder).learner.tensors()
+    for k, v in kept.items():
+        np.testing.assert_array_equal(on_disk[k], v)
+    again = LearnerStore(folder)
+    try:
+        assert again.online.checks == 1 and again.online.config.batch_shots == 2
+        np.testing.assert_array_equal(again.online.start, start)
+        assert again.info()["form"]["last"] == form["last"]
+    finally:
+        again.close()
