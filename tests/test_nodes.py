@@ -25,7 +25,7 @@ import pytest
 zenoh = pytest.importorskip("zenoh")
 
 from cuelearn.nodes import contract as C  # noqa: E402
-from cuelearn.nodes.config import (ConfigError, NodeConfig, client_config, default_settings,  # noqa: E402
+from cuelearn.nodes.config import (ZenohConfigError, NodeConfig, client_config, default_settings,  # noqa: E402
                                    make_zenoh_config, open_session, sim_node_config, split_endpoints)
 from cuelearn.nodes.contract import ContractError  # noqa: E402
 from cuelearn.nodes.player_node import NodeUnavailable, RequestRejected, TableClient, request  # noqa: E402
@@ -389,7 +389,7 @@ def test_default_config_is_loopback_peer_without_multicast():
     assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
     assert split_endpoints(["tcp/a:1,tcp/b:2", "tcp/a:1"]) == ["tcp/a:1", "tcp/b:2"]
     for bad in ("127.0.0.1:7447", "tcp/", "tcp 1"):
-        with pytest.raises(ConfigError):
+        with pytest.raises(ZenohConfigError):
             split_endpoints([bad])
 
 
@@ -399,10 +399,10 @@ def test_config_file_is_the_base(tmp_path):
     conf = NodeConfig(connect=["tcp/127.0.0.1:9"], config_file=str(f)).to_zenoh()
     assert json.loads(conf.get_json("connect/endpoints")) == ["tcp/127.0.0.1:9"]
     assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
-    with pytest.raises(ConfigError, match="does not exist"):
+    with pytest.raises(ZenohConfigError, match="does not exist"):
         make_zenoh_config(config_file=str(tmp_path / "missing.json5"))
     (tmp_path / "bad.json5").write_text("{bogus: 1}")
-    with pytest.raises(ConfigError, match="not valid"):
+    with pytest.raises(ZenohConfigError, match="not valid"):
         make_zenoh_config(config_file=str(tmp_path / "bad.json5"))
 
 

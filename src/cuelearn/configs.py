@@ -2,8 +2,10 @@
 and bounds once, in its dataclass; everything else is derived from that.
 
 * ``option(default, help, choices=, lo=, hi=, key=)`` declares a field.
-* ``validate(obj)`` checks every field's type, choices and bounds (dataclasses
-  call it from ``__post_init__``); ``from_dict(cls, d)`` builds a config from
+* ``validate(obj)`` checks every field's type, choices and bounds with pydantic
+  (the one validation library of the package, as for the nodes' and the
+  browser game's messages; dataclasses call it from ``__post_init__``);
+  ``from_dict(cls, d)`` builds a config from
   JSON-like data, refusing unknown keys, wrong types (``"16"`` for an int,
   ``0.5`` for a seed, ``5`` for a list) and, with ``complete=True``, missing
   keys, each with one sentence naming the field's path; ``to_dict`` writes it.
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import math
 import typing
 from dataclasses import MISSING, field, fields, is_dataclass
@@ -46,6 +49,7 @@ def option(default: Any = MISSING, help: str = "", *, choices: tuple | None = No
     return field(default=default, metadata=meta)
 
 
+@functools.cache
 def _hints(cls) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
@@ -72,94 +76,173 @@ def describe_value(v: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _check_value(path: str, tp, value: Any, meta: dict) -> Any:
-    """``value`` converted to the field's type (int -> float, list -> tuple), or ConfigError."""
+# ---------------------------------------------------------------- validation (pydantic)
+#
+# pydantic checks every field's type, bounds and choices: each config dataclass gets TypeAdapters
+# over a TypedDict built from its fields and their ``option`` metadata ("object": an object's
+# fields, nested sections as instances; "partial" / "complete": JSON-like data, nested sections as
+# nested dicts, unknown keys forbidden, every key required with "complete"). pydantic's first
+# error is said as one sentence naming the field's path (``_sentence``). pydantic is imported on
+# the first check, so importing the configs (the command-line parser) stays cheap.
+
+_TYPE_ERRORS = {"bool_type": "must be true or false", "int_type": "must be an integer", "float_type": "must be a number",
+                "string_type": "must be a string", "finite_number": "must be a finite number"}
+
+
+def _leaf_type(tp, meta: dict):
+    """The pydantic type of a leaf from its type and ``option`` metadata: strict (no "16" for an
+    int, no 0.5 for a seed, no true for a number), finite, null only for ``X | None``, the bounds
+    (on each entry of a tuple), ``choices`` and ``max_items``."""
+    from typing import Annotated
+
+    from pydantic import AfterValidator, BeforeValidator, Field, Strict, TypeAdapter, WrapValidator
+    from pydantic_core import PydanticCustomError
+
     inner, nullable = _optional(tp)
-    if value is None:
-        if nullable:
-            return None
-        raise ConfigError(f"{path} must not be null")
-    tp = inner
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path} must be true or false, got {describe_value(value)}")
-    elif tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{path} must be an integer, got {describe_value(value)}")
-    elif tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{path} must be a number, got {describe_value(value)}")
-        try:
-            value = float(value)
-        except OverflowError:
-            raise ConfigError(f"{path} is too large a number") from None
-        if not math.isfinite(value):
-            raise ConfigError(f"{path} must be a finite number, got {describe_value(value)}")
-    elif tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{path} must be a string, got {describe_value(value)}")
-    elif _is_tuple_of_int(tp):
-        if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool)
-                                                           for v in value):
-            raise ConfigError(f"{path} must be a list of integers, got {describe_value(value)}")
-        value = tuple(value)
-        if meta.get("max_items") is not None and len(value) > meta["max_items"]:
-            raise ConfigError(f"{path} may have at most {meta['max_items']} entries, got {len(value)}")
-    if meta.get("choices") is not None and value not in meta["choices"]:
-        raise ConfigError(f"{path} must be one of {', '.join(map(str, meta['choices']))}; got {describe_value(value)}")
     lo, hi = meta.get("lo"), meta.get("hi")
-    items = value if isinstance(value, tuple) else (value,)
-    for v in items:
-        if isinstance(v, (int, float)) and not isinstance(v, bool) and (
-                (lo is not None and (v < lo or (meta.get("lo_open") and v == lo))) or (hi is not None and v > hi)):
-            bounds = []
-            if lo is not None:
-                bounds.append(f"{'>' if meta.get('lo_open') else '>='} {_num(lo)}")
-            if hi is not None:
-                bounds.append(f"<= {_num(hi)}")
-            what = "entries" if isinstance(value, tuple) else "a value"
-            raise ConfigError(f"{path} must have {what} {' and '.join(bounds)}, got {describe_value(value)}")
-    return value
+    bounds = {k: v for k, v in (("gt" if meta.get("lo_open") else "ge", lo), ("le", hi)) if v is not None}
+    if inner is float:
+        bounds["allow_inf_nan"] = False
+
+    def refuse(test, kind):  # a check pydantic does not have, as a validator raising error type ``kind``
+        def check(v):
+            if not test(v):
+                raise PydanticCustomError(kind, kind)
+            return v
+        return check
+
+    if _is_tuple_of_int(inner):  # a JSON list or a tuple (pydantic's lax tuple also takes sets and generators),
+        # in three stages, the order people are told in: the entries' type, the length, the entries' bounds
+        def then(tp):
+            return AfterValidator(TypeAdapter(tp).validate_python)
+        out = Annotated[tuple[Annotated[int, Strict()], ...],
+                        BeforeValidator(refuse(lambda v: isinstance(v, (list, tuple)), "tuple_type")),
+                        then(Annotated[tuple[int, ...], Field(max_length=meta.get("max_items"))]),
+                        then(tuple[Annotated[int, Field(**bounds)], ...])]
+    elif inner in (bool, int, float, str):
+        out = Annotated[inner, Strict(), Field(**bounds)]
+    else:
+        return typing.Any
+    if meta.get("choices") is not None:
+        out = Annotated[out, AfterValidator(refuse(lambda v: v in meta["choices"], "choice"))]
+    if nullable:
+        out = Annotated[out, WrapValidator(lambda v, handler: None if v is None else handler(v))]
+    return out
+
+
+@functools.cache
+def _typed_dict(cls, kind: str):
+    """The TypedDict of ``cls``'s fields for ``kind`` ("object", "partial" or "complete")."""
+    from pydantic import ConfigDict, InstanceOf, with_config
+    from typing_extensions import TypedDict
+
+    hints = _hints(cls)
+    spec = {f.name: (InstanceOf[hints[f.name]] if kind == "object" else _typed_dict(hints[f.name], kind))
+            if is_dataclass(hints[f.name]) else _leaf_type(hints[f.name], dict(f.metadata)) for f in fields(cls)}
+    return with_config(ConfigDict(extra="forbid"))(TypedDict(cls.__name__, spec, total=kind != "partial"))
+
+
+@functools.cache
+def _adapter(cls, kind: str):
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(_typed_dict(cls, kind))
+
+
+def _checked(cls, kind: str, data: Any, path: str) -> dict:
+    """``data`` checked against ``cls``'s fields and converted (int -> float, list -> tuple), or
+    ConfigError with the first of pydantic's errors as one sentence."""
+    from pydantic import ValidationError
+
+    try:
+        return _adapter(cls, kind).validate_python(data)
+    except ValidationError as exc:
+        errors = [(*_located(cls, e["loc"]), e) for e in exc.errors()]
+        first = min(errors, key=lambda e: (e[0], e[4]["loc"][e[1]:]))  # (a tuple's entries in order)
+        raise ConfigError(_sentence(*first[1:], data, path)) from None
+
+
+def _located(cls, loc: tuple) -> tuple:
+    """(the order in which an error is told, the depth of its field, the config class at that
+    depth, the field or None): at each level an unknown key first, then the fields in their order;
+    a field has one kind of error at a time (its type, length, choice or bounds: ``_leaf_type``)."""
+    order = []
+    for depth, part in enumerate(loc):
+        names = {f.name: (i, f) for i, f in enumerate(fields(cls))}
+        if part not in names:
+            return (*order, (0, str(part))), depth, cls, None
+        order.append((1, names[part][0]))
+        if not is_dataclass(_hints(cls)[part]):
+            return tuple(order), depth + 1, cls, names[part][1]
+        cls = _hints(cls)[part]
+    return tuple(order), len(loc), cls, None
+
+
+def _sentence(depth: int, cls, f, err: dict, data: Any, path: str) -> str:
+    """One of pydantic's errors as the sentence people read, naming the field's path."""
+    loc, kind = err["loc"], err["type"]
+    cls_path = path + "".join(f"{p}." for p in loc[:depth - (f is not None)])
+    if f is None:  # the data, a section or a key of it
+        if depth < len(loc):
+            known = ", ".join(x.name for x in fields(cls))
+            return f"unknown key {cls_path}{loc[depth]!s:.60}; known: {known}"
+        if kind == "missing":
+            return f"{cls_path.rstrip('.')} is missing"
+        if kind == "is_instance_of":
+            return f"{cls_path.rstrip('.')} must be a {err['ctx']['class']}"
+        return f"{cls_path.rstrip('.') or 'the configuration'} must be a JSON object, got {describe_value(err['input'])}"
+    name, meta = cls_path + f.name, dict(f.metadata)
+    if kind == "missing":
+        return f"{name} is missing"
+    value = data  # the field's whole value (an error inside a tuple names one entry)
+    for part in loc[:depth]:
+        value = value[part]
+    if value is None:
+        return f"{name} must not be null"
+    if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        return f"{name} is too large a number"
+    if kind in _TYPE_ERRORS and depth == len(loc):
+        return f"{name} {_TYPE_ERRORS[kind]}, got {describe_value(value)}"
+    if kind in ("tuple_type", "int_type"):
+        return f"{name} must be a list of integers, got {describe_value(value)}"
+    if kind == "too_long":
+        return f"{name} may have at most {meta['max_items']} entries, got {len(value)}"
+    if kind == "choice":
+        return f"{name} must be one of {', '.join(map(str, meta['choices']))}; got {describe_value(value)}"
+    lo, hi = meta.get("lo"), meta.get("hi")
+    bounds = ([f"{'>' if meta.get('lo_open') else '>='} {_num(lo)}"] if lo is not None else []) + \
+        ([f"<= {_num(hi)}"] if hi is not None else [])
+    if kind in ("greater_than_equal", "greater_than", "less_than_equal") and bounds:
+        shown = tuple(value) if isinstance(value, list) else float(value) if \
+            _optional(_hints(cls)[f.name])[0] is float else value  # (as the field holds it)
+        what = "entries" if isinstance(shown, tuple) else "a value"
+        return f"{name} must have {what} {' and '.join(bounds)}, got {describe_value(shown)}"
+    return f"{name} is not valid: {err['msg']}"
 
 
 def validate(obj, path: str = "") -> None:
     """Check (and normalise: int -> float, list -> tuple) every field of ``obj`` in place."""
-    hints = _hints(type(obj))
-    for f in fields(obj):
-        v = getattr(obj, f.name)
-        if is_dataclass(hints[f.name]):
-            if not isinstance(v, hints[f.name]):
-                raise ConfigError(f"{path}{f.name} must be a {hints[f.name].__name__}")
-            continue  # validated by its own __post_init__
-        checked = _check_value(path + f.name, hints[f.name], v, dict(f.metadata))
-        if checked is not v:
-            object.__setattr__(obj, f.name, checked)
+    values = {f.name: getattr(obj, f.name) for f in fields(obj)}
+    for name, v in _checked(type(obj), "object", values, path).items():
+        if v is not values[name]:
+            object.__setattr__(obj, name, v)
 
 
 def from_dict(cls, data: Any, *, where: str = "config", complete: bool = False, path: str = ""):
     """``cls`` from JSON-like ``data`` (module docstring); ConfigError naming
     ``where`` and the field's path."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where}: {path.rstrip('.') or 'the configuration'} must be a JSON object, "
-                          f"got {describe_value(data)}")
+    try:
+        values = _checked(cls, "complete" if complete else "partial", data, path)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return _built(cls, values, where, path)
+
+
+def _built(cls, values: dict, where: str, path: str):
+    """``cls`` from checked ``values``, its sections first; a section's own checks (``__post_init__``)
+    name ``where`` and its path."""
     hints = _hints(cls)
-    names = {f.name: f for f in fields(cls)}
-    unknown = sorted(k for k in data if k not in names)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key {path}{unknown[0]!s:.60}; known: {', '.join(names)}")
-    kwargs = {}
-    for name, f in names.items():
-        if name not in data:
-            if complete:
-                raise ConfigError(f"{where}: {path}{name} is missing")
-            continue
-        if is_dataclass(hints[name]):
-            kwargs[name] = from_dict(hints[name], data[name], where=where, complete=complete, path=f"{path}{name}.")
-        else:
-            try:
-                kwargs[name] = _check_value(path + name, hints[name], data[name], dict(f.metadata))
-            except ConfigError as exc:
-                raise ConfigError(f"{where}: {exc}") from None
+    kwargs = {k: _built(hints[k], v, where, f"{path}{k}.") if is_dataclass(hints[k]) else v for k, v in values.items()}
     try:
         return cls(**kwargs)
     except ConfigError as exc:

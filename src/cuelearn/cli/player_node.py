@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     from cuelearn.cli.main import UserError
     from cuelearn.cli.sim_node import install_stop_handlers, setup_logging
-    from cuelearn.nodes.config import ConfigError, client_config
+    from cuelearn.nodes.config import ZenohConfigError, client_config
     from cuelearn.nodes.contract import ContractError, ResetRequest, parse_table_ids
 
     setup_logging("player-node", args.log_level)
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         tables = parse_table_ids(args.tables)
         conf = client_config(args.listen, args.connect, args.zenoh_config).with_ports()
         conf.to_zenoh()  # a bad configuration file is found now, before anything starts
-    except (ContractError, ConfigError) as exc:
+    except (ContractError, ZenohConfigError) as exc:
         raise UserError(str(exc)) from None
     if args.games is not None and args.games < 1:
         raise UserError(f"--games must be at least 1, got {args.games}")
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         stats = run_player_node(conf, tables, brain, stop, out=sys.stdout, games=args.games, timeout=args.timeout,
                                 reset=ResetRequest(args.layout, None), checkpoint_every=args.checkpoint_every)
-    except ConfigError as exc:
+    except ZenohConfigError as exc:
         raise UserError(str(exc)) from None
     summary = stats.summary()
     summary["summary"] = True

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     import logging
 
     from cuelearn.cli.main import UserError
-    from cuelearn.nodes.config import ConfigError, sim_node_config
+    from cuelearn.nodes.config import ZenohConfigError, sim_node_config
     from cuelearn.nodes.contract import ContractError, parse_table_ids
 
     setup_logging("sim-node", args.log_level)
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         tables = parse_table_ids(args.table_id)
         conf = sim_node_config(args.listen, args.connect, args.zenoh_config).with_ports()
-    except (ContractError, ConfigError) as exc:
+    except (ContractError, ZenohConfigError) as exc:
         raise UserError(str(exc)) from None
     if args.max_shots < 1:
         raise UserError(f"--max-shots must be at least 1, got {args.max_shots}")
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         stats = run_sim_node(conf, tables, stop, ready=ready, table=args.table, layout=args.layout,
                              max_shots=args.max_shots, seed=args.seed, batch=not args.no_batch)
-    except ConfigError as exc:
+    except ZenohConfigError as exc:
         raise UserError(str(exc)) from None
     for t, s in stats["tables"].items():
         log.info("table %s: %d requests served, %d rejected, last seq %d", t, s["served"], s["rejected"], s["seq"])

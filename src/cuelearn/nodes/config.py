@@ -34,15 +34,16 @@ _CONNECT_RETRY = {"period_init_ms": 200, "period_max_ms": 2000, "period_increase
 _ENDPOINT_RE = re.compile(r"^[a-z0-9]+/[^\s/].*$")
 
 
-class ConfigError(ValueError):
-    """A bad endpoint or configuration file (the message is one sentence for the user)."""
+class ZenohConfigError(ValueError):
+    """A bad Zenoh endpoint or configuration file (the message is one sentence for the user); the
+    typed configurations' error is ``cuelearn.configs.ConfigError``."""
 
 
 def check_endpoint(endpoint: str) -> str:
-    """Return ``endpoint`` stripped if it looks like ``<protocol>/<address>``, else raise ``ConfigError``."""
+    """Return ``endpoint`` stripped if it looks like ``<protocol>/<address>``, else raise ``ZenohConfigError``."""
     text = str(endpoint).strip()
     if not _ENDPOINT_RE.match(text):
-        raise ConfigError(f"endpoint {endpoint!r} must look like tcp/HOST:PORT, for example {DEFAULT_ENDPOINT}")
+        raise ZenohConfigError(f"endpoint {endpoint!r} must look like tcp/HOST:PORT, for example {DEFAULT_ENDPOINT}")
     return text
 
 
@@ -157,7 +158,7 @@ def make_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), c
     """A ``zenoh.Config``: peer mode on loopback with multicast scouting off, or ``config_file``
     (JSON5) with ``listen`` / ``connect`` replacing its endpoints where given.
 
-    Raises ``ConfigError`` with one sentence for a missing or invalid file or endpoint.
+    Raises ``ZenohConfigError`` with one sentence for a missing or invalid file or endpoint.
     """
     import zenoh
 
@@ -166,23 +167,23 @@ def make_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), c
     if config_file:
         path = Path(config_file)
         if path.is_dir():
-            raise ConfigError(f"zenoh configuration file {config_file} is a folder, not a file")
+            raise ZenohConfigError(f"zenoh configuration file {config_file} is a folder, not a file")
         if not path.is_file():
-            raise ConfigError(f"zenoh configuration file {config_file} does not exist")
+            raise ZenohConfigError(f"zenoh configuration file {config_file} does not exist")
         try:
             with open(path, "rb") as fh:
                 data = fh.read(MAX_CONFIG_BYTES + 1)
             if len(data) > MAX_CONFIG_BYTES:
-                raise ConfigError(f"zenoh configuration file {config_file} is larger than {MAX_CONFIG_BYTES} bytes")
+                raise ZenohConfigError(f"zenoh configuration file {config_file} is larger than {MAX_CONFIG_BYTES} bytes")
             text = data.decode("utf-8")
         except UnicodeDecodeError:
-            raise ConfigError(f"zenoh configuration file {config_file} is not UTF-8 text") from None
+            raise ZenohConfigError(f"zenoh configuration file {config_file} is not UTF-8 text") from None
         except OSError as exc:
-            raise ConfigError(f"cannot read zenoh configuration file {config_file} ({exc.strerror})") from None
+            raise ZenohConfigError(f"cannot read zenoh configuration file {config_file} ({exc.strerror})") from None
         try:
             conf = zenoh.Config.from_json5(text)
         except zenoh.ZError as exc:
-            raise ConfigError(f"zenoh configuration file {config_file} is not valid: {_first_line(exc)}") from None
+            raise ZenohConfigError(f"zenoh configuration file {config_file} is not valid: {_first_line(exc)}") from None
         settings: dict[str, Any] = {}
         if listen:
             settings["listen/endpoints"] = listen
@@ -195,14 +196,14 @@ def make_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), c
         try:
             conf.insert_json5(key, json.dumps(value))
         except zenoh.ZError as exc:
-            raise ConfigError(f"bad zenoh setting {key}={json.dumps(value)}: {_first_line(exc)}") from None
+            raise ZenohConfigError(f"bad zenoh setting {key}={json.dumps(value)}: {_first_line(exc)}") from None
     return conf
 
 
 def open_session(node_config: NodeConfig):
     """Open the Zenoh session (use it as a context manager so it is always closed).
 
-    Raises ``ConfigError`` when Zenoh refuses (for instance a port already in use).
+    Raises ``ZenohConfigError`` when Zenoh refuses (for instance a port already in use).
     """
     import zenoh
 
@@ -210,7 +211,7 @@ def open_session(node_config: NodeConfig):
     try:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
-        raise ConfigError(f"cannot open the zenoh session ({node_config.describe()}): {_short_zenoh_error(exc)}") from None
+        raise ZenohConfigError(f"cannot open the zenoh session ({node_config.describe()}): {_short_zenoh_error(exc)}") from None
 
 
 def _first_line(exc: BaseException) -> str:
