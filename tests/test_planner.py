@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from cuelearn.agents.noise import SIGMA_PHI, SIGMA_TIP, SIGMA_V, ExecutionNoise
+from cuelearn.agents.noise import SIGMA_PHI, SIGMA_TIP, SIGMA_V, ExecutionNoise, reflect01
 from cuelearn.agents import load_player
 from cuelearn.agents.rule_players import ExpertPlayer
 from cuelearn.agents.rng import generator_for
@@ -324,11 +324,14 @@ def test_execution_noise_model():
     assert ExecutionNoise(1.0).perturb(rng, [0.5], [0.0])[2:] == (None, None, None)
     p0, a0 = ExecutionNoise(0.0).perturb(rng, [0.3], [1.0])[:2]
     assert p0[0] == pytest.approx(0.3) and a0[0] == pytest.approx(1.0)
-    # one generator for the batch draws the rows in order, the same as one generator per row would in turn
+    # one generator for the batch draws (k, B) at once: every row's power normal, then every row's angle normal
+    # (the one layout, noise.standard_normals; tests/test_noise_model.py); one per row draws its row in turn
     g = np.random.default_rng(7)
     one = ExecutionNoise(1.0).perturb(np.random.default_rng(3), np.full(4, 0.5), np.zeros(4))
+    z = np.random.default_rng(3).standard_normal((2, 4))
+    np.testing.assert_array_equal(one[0], reflect01(0.5 + ExecutionNoise(1.0).sigma_power * z[0]))
     rows = ExecutionNoise(1.0).perturb([np.random.default_rng(3)] * 4, np.full(4, 0.5), np.zeros(4))
-    np.testing.assert_array_equal(one[0], rows[0])
+    np.testing.assert_array_equal(rows[0], reflect01(0.5 + ExecutionNoise(1.0).sigma_power * z.reshape(-1)[0::2]))
     assert generator_for(g, 3) is g and generator_for([g, g], 1) is g
     with pytest.raises(ValueError, match="finite number >= 0"):
         ExecutionNoise(-1.0)

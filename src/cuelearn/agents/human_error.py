@@ -53,7 +53,7 @@ import numpy as np
 
 from ..physics import BallParams, CueParams
 from ..physics.resolve.strike.instantaneous_point import squirt_angle
-from .noise import ExecutionNoise
+from .noise import ExecutionNoise, standard_normals
 from .rng import RngLike
 
 __all__ = ["HumanError", "ShotContext", "REFERENCE_AIM_DEG"]
@@ -169,8 +169,7 @@ class HumanError:
     def perturb(self, rng: RngLike, ctx: ShotContext, power, angle, theta=None, a=None, b=None):
         """Play intended shots (power in [0, 1] of ``max_speed``, angle rad,
         theta deg, a, b ball radii) with this error; the same layout and
-        boundaries as ``ExecutionNoise.perturb`` (row i's normals from
-        ``generator_for(rng, i)``)."""
+        boundaries as ``ExecutionNoise.perturb`` (``noise.standard_normals``)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         n = p.shape[0]
         spin = theta is not None or a is not None or b is not None
@@ -178,7 +177,7 @@ class HumanError:
         a0 = np.zeros(n) if a is None else np.broadcast_to(np.asarray(a, dtype=np.float64), (n,))
         sig = self.sigmas(ctx, p * self.max_speed, th0, a0)
         unit = ExecutionNoise(1.0, self.max_speed)
-        z = unit.standard_normals(rng, n, 5 if spin else 2)
+        z = standard_normals(rng, n, 5 if spin else 2)
         # scale the normals so that ExecutionNoise's rank-1 spreads become this shot's spreads
         z = z.copy()
         z[:, 0] *= (sig["V0"] / self.max_speed) / unit.sigma_power

@@ -121,7 +121,7 @@ def _adaptive(cfg: AdaptiveSpec, *, table: str | None = None, **context) -> Play
 
     try:
         ranks = ladder_ranks(cfg.ladder or None, lambda spec: load_player(spec, table=table, **context))
-        if any(getattr(p, "frame_over", None) is not None for _, p, _ in ranks):
+        if any(isinstance(p, AdaptivePlayer) for _, p, _ in ranks):
             raise ValueError("a ladder rank must be a fixed player, not another adaptive one")
         return AdaptivePlayer(ranks, start=cfg.start, k_factor=cfg.k_factor)
     except ValueError as exc:  # SpecError is one

@@ -20,23 +20,33 @@ takes them: ``power = V0 / max_speed`` in [0, 1], ``angle`` in radians,
 ``ExecutionNoise(rank).perturb(rng, power, angle, theta, a, b)`` plays a
 batch of intended shots; components left out (None) are not perturbed (a
 centre-ball action of the env's ``vector`` encoding carries only power and
-angle). Boundaries: power is folded back into [0, 1] by reflection (as
-``agents.network.exploration`` does), the angle taken mod 2 pi, theta reflected at 0
+angle). Boundaries: power is folded back into [0, 1] by reflection and the
+angle taken mod 2 pi (``played_power_angle``, for exploration too), theta reflected at 0
 and clipped below 90 deg, and a tip offset pushed off the ball is pulled back
 radially inside ``max_tip``.
 
-Random numbers: ``rng`` is either one ``numpy.random.Generator`` for the
-whole batch, used for the rows in table order, or a sequence of Generators,
-one per row (table), so that a table's shots do not depend on which tables
-share its batch (``agents.rng``). Every player's rank is this noise: the
-expert's and the planner's shots are played through ``ExecutionNoise``, the
-planner's and the taught player's lookahead read its spreads, and a
-network's exploration (``agents.network.exploration``) adds its confidence
-term to the same spreads. One difference of layout is kept: with one
-Generator for a batch, ``ExecutionNoise`` draws (B, k) normals (row by
-row), a network's exploration (2, B) (the powers, then the angles), as the
-recorded training runs did; with one Generator per table both draw each
-row's power normal, then its angle normal.
+Random numbers, one layout for every draw of shot noise (``standard_normals``):
+``rng`` is either one ``numpy.random.Generator`` for the whole batch or a
+sequence of Generators, one per row (table), so that a table's shots do not
+depend on which tables share its batch (``agents.rng``). The (n, k) normals of
+n shots (k: power, angle, then theta, a, b) are, from one Generator, one draw
+of (k, n): every row's power normal, then every row's angle normal, ... (the
+layout the recorded training runs drew); from one Generator per table, row
+i's k normals in turn from table i's. Every player's rank is this noise, drawn
+so: the expert's and the planner's shots are played through
+``ExecutionNoise``, a network's exploration (``agents.network.exploration``)
+adds its confidence term to the same spreads and moves the shot with the same
+``played_power_angle``, and the planner's and the taught player's lookahead
+read its spreads. The planner's own outcome estimate draws a different thing
+with it, N samples of each shot in antithetic pairs (``antithetic_normals``:
+each table's rows from its generator, (rows, N/2, k) at a time).
+
+(Before issue 18, ``ExecutionNoise`` drew (n, k) from one Generator, row by
+row. What that changes is the draws of several tables sharing one Generator
+with a rule player, e.g. a player node serving the expert on several tables;
+evaluations, matches and the ladder give each table its own Generator, and
+training's exploration always drew (k, n), so the recorded runs, the shipped
+ladder's figures and the shipped taught player play as before.)
 """
 
 from __future__ import annotations
@@ -47,10 +57,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics import BallParams
-from .rng import RngLike, check_rng, generator_for, normal_rows
+from .rng import RngLike, check_rng, generator_for, normal_rows  # (check_rng, generator_for: re-exported)
 
 __all__ = ["SIGMA_PHI", "SIGMA_PHI_DEG", "SIGMA_THETA_DEG", "SIGMA_V", "SIGMA_TIP_M", "SIGMA_TIP",
-           "ExecutionNoise", "reflect01", "generator_for", "check_rng", "RngLike"]
+           "ExecutionNoise", "standard_normals", "antithetic_normals", "played_power_angle", "reflect01",
+           "generator_for", "check_rng", "RngLike"]
 
 SIGMA_PHI_DEG = 0.125                   # deg, cue angle, per rank unit
 SIGMA_PHI = math.radians(SIGMA_PHI_DEG)  # the same in radians
@@ -64,6 +75,30 @@ def reflect01(x: np.ndarray) -> np.ndarray:
     """Fold values into [0, 1] by reflection at 0 and 1."""
     y = np.mod(np.asarray(x, dtype=np.float64), 2.0)
     return np.where(y > 1.0, 2.0 - y, y)
+
+
+def standard_normals(rng: RngLike, n: int, k: int) -> np.ndarray:
+    """(n, k) standard normals for n shots, k per shot: the one layout (module docstring), one
+    Generator drawing (k, n) at once, one Generator per table drawing its row."""
+    return normal_rows(rng, k, n).T
+
+
+def antithetic_normals(rng: RngLike, tab: np.ndarray, N: int, k: int) -> np.ndarray:
+    """(n, N, k) standard normals for n rows (their tables ``tab``) each played N times, in antithetic
+    pairs (z, -z): the rows of table t from ``generator_for(rng, t)``, (rows, ceil(N/2), k) at once."""
+    z = np.empty((tab.shape[0], N, k))
+    half = (N + 1) // 2
+    for t in np.unique(tab):
+        idx = np.flatnonzero(tab == t)
+        zz = generator_for(rng, int(t)).standard_normal((idx.size, half, k))
+        z[idx] = np.concatenate([zz, -zz], axis=1)[:, :N]
+    return z
+
+
+def played_power_angle(power, angle, sigma_power, sigma_angle, z: np.ndarray):
+    """The power and angle (rad) played for normals ``z`` (n, >= 2): power + sigma_power z[:, 0] folded
+    back into [0, 1], angle + sigma_angle z[:, 1] mod 2 pi (the sigmas: numbers or one per row)."""
+    return reflect01(power + sigma_power * z[:, 0]), np.mod(angle + sigma_angle * z[:, 1], 2.0 * math.pi)
 
 
 @dataclass(frozen=True)
@@ -112,14 +147,6 @@ class ExecutionNoise:
         return {"power": self.sigma_power, "angle": self.sigma_angle, "theta": self.sigma_theta,
                 "a": self.sigma_tip, "b": self.sigma_tip}
 
-    def standard_normals(self, rng: RngLike, n: int, k: int) -> np.ndarray:
-        """(n, k) standard normals, row i drawn from ``generator_for(rng, i)``
-        (one Generator: the rows in order, which is one draw of n * k)."""
-        check_rng(rng, n)
-        if isinstance(rng, np.random.Generator):
-            return rng.standard_normal((n, k))
-        return normal_rows(rng, k, n).T
-
     def apply(self, z: np.ndarray, power, angle, theta=None, a=None, b=None):
         """The shots perturbed by given standard normals ``z`` (n, k): columns
         power, angle, then theta, a, b when given (k = 2 or 5). Returns the
@@ -127,8 +154,7 @@ class ExecutionNoise:
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         ang = np.asarray(angle, dtype=np.float64).reshape(-1)
         z = np.asarray(z, dtype=np.float64).reshape(p.shape[0], -1)
-        p2 = reflect01(p + self.sigma_power * z[:, 0])
-        a2 = np.mod(ang + self.sigma_angle * z[:, 1], 2.0 * math.pi)
+        p2, a2 = played_power_angle(p, ang, self.sigma_power, self.sigma_angle, z)
         spin = theta is not None or a is not None or b is not None
         if not spin:
             return p2, a2, None, None, None
@@ -148,9 +174,8 @@ class ExecutionNoise:
     def perturb(self, rng: RngLike, power, angle, theta=None, a=None, b=None):
         """Play the intended shots (B,) with this noise: returns (power, angle,
         theta, a, b), each perturbed when given and None when left out. Row i
-        draws its normals (2, or 5 with any of theta, a, b) from
-        ``generator_for(rng, i)``."""
+        has 2 normals, or 5 with any of theta, a, b (``standard_normals``)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         k = 5 if (theta is not None or a is not None or b is not None) else 2
-        z = self.standard_normals(rng, p.shape[0], k)
+        z = standard_normals(rng, p.shape[0], k)
         return self.apply(z, p, angle, theta, a, b)

@@ -64,8 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..noise import ExecutionNoise, reflect01
-from ..rng import normal_rows
+from ..noise import ExecutionNoise, played_power_angle, reflect01, standard_normals
 
 __all__ = ["Exploration", "SIGMA_P_FULL", "SIGMA_A_FULL", "reflect01"]
 
@@ -117,12 +116,12 @@ class Exploration:
     def sample(self, power, angle, rng: np.random.Generator, confidence=None) -> tuple[np.ndarray, np.ndarray]:
         """Noisy shots about (B,) means: powers in [0, 1], angles in [0, 2pi).
         ``confidence``: per-table confidences (B,) instead of the player's one;
-        ``rng``: one Generator or one per table (``rng.normal_rows``)."""
+        ``rng``: one Generator or one per table, drawn as every execution noise is
+        (``noise.standard_normals``)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         a = np.asarray(angle, dtype=np.float64).reshape(-1)
         sp, sa = self.sigmas(confidence)
-        noise = normal_rows(rng, 2, p.shape[0])
-        return reflect01(p + sp * noise[0]), np.mod(a + sa * noise[1], 2.0 * math.pi)
+        return played_power_angle(p, a, sp, sa, standard_normals(rng, p.shape[0], 2))
 
     def next_confidence(self, confidence, success):
         """The confidence rule applied to ``confidence`` (number or array) after

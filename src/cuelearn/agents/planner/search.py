@@ -46,8 +46,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ...physics import POCKETED, SLIDING, BallState, simulate_batch
-from ..noise import ExecutionNoise
-from ..rng import check_rng, generator_for
+from ..noise import ExecutionNoise, antithetic_normals
+from ..rng import check_rng
 from . import geometry as geo
 from .candidates import CandidateShots
 from .config import PlannerConfig
@@ -525,19 +525,6 @@ class Planner(CandidateShots):
         self._last_noisy = {"pot": pots / np.maximum(count, 1), "white": whites / np.maximum(count, 1)}
         return score
 
-    @staticmethod
-    def antithetic_normals(tab: np.ndarray, N: int, k: int, rng) -> np.ndarray:
-        """(n, N, k) standard normals for n rows (their tables ``tab``) played N
-        times: each table's rows from its own generator, in antithetic pairs."""
-        z = np.empty((tab.shape[0], N, k))
-        half = (N + 1) // 2
-        for t in np.unique(tab):
-            idx = np.flatnonzero(tab == t)
-            g = generator_for(rng, int(t))
-            zz = g.standard_normal((idx.size, half, k))
-            z[idx] = np.concatenate([zz, -zz], axis=1)[:, :N]
-        return z
-
     def noisy_strikes(self, rows, z: np.ndarray):
         """Each of the n ``rows`` played N times with the normals ``z`` (n, N, k):
         the tables (n N,) and strikes (n N, 5) for ``_full``, and the row of each (n N,)."""
@@ -558,7 +545,7 @@ class Planner(CandidateShots):
         """(n, N) scores, pots, whites of each row played N times with noise."""
         cfg = self.cfg
         n = len(rows)
-        tab, strikes, _ = self.noisy_strikes(rows, self.antithetic_normals(rows.tab, N, k, rng))
+        tab, strikes, _ = self.noisy_strikes(rows, antithetic_normals(rng, rows.tab, N, k))
         r = self._full(base, tab, strikes)
         reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, tab, r)
         val = self.values(base, win, tab, wpos, rpos, ron)

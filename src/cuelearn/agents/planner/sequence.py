@@ -58,6 +58,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...physics import POCKETED
+from ..noise import antithetic_normals
 from ..rng import check_rng
 from . import geometry as geo
 from .search import Planner
@@ -340,7 +341,7 @@ class SequencePlanner(Planner):
         sub = rows.take(idx)
         n = len(sub)
         k = 5 if self.full_noise else 2
-        z = np.zeros((n, N, k)) if cfg.rank == 0 else self.antithetic_normals(sub.tab, N, k, rng)
+        z = np.zeros((n, N, k)) if cfg.rank == 0 else antithetic_normals(rng, sub.tab, N, k)
         tab, strikes, rep = self.noisy_strikes(sub, z)
         r = self._full(base, tab, strikes)
         reward, reds, white, _, _, wpos, rpos, ron = self.outcomes(base, tab, r)
