@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from cuelearn.agents import load_player
+from cuelearn.experiments.exam import _Shooter as ExamShooter
 from cuelearn.experiments.exam import (_Oracle, count_score, fargo_from_bu, judge, load_exam, progressive_score,
                                        progressive_step, run_exam)
 
@@ -167,26 +168,52 @@ def test_the_stun_drills_cushion_rules_are_enforced():
 # ----------------------------------------------------------------- the exam tells players apart
 
 
+PERFECT = "planner:rank=0,spin=true"  # noiseless, told each drill's intent, with follow, draw and side
+
+
 @pytest.fixture(scope="module")
 def exams():
-    """One exam each for the noiseless planner and the random player (seed 3, 9-ft table)."""
+    """One exam each for the noiseless planner with spin and the random player (seed 3, 9-ft table)."""
     out = {}
-    for spec in ("planner:rank=0", "random"):
+    for spec in (PERFECT, "random"):
         player = load_player(spec, defaults={"table": "pool-9ft"}, table="pool-9ft")
         out[spec] = run_exam(player, spec, "bu1", seed=3).to_json()
     return out
 
 
-def test_the_noiseless_planner_scores_far_above_the_random_player(exams):
-    planner, rand = exams["planner:rank=0"], exams["random"]
+def test_the_noiseless_planner_told_the_intent_scores_at_the_top_and_random_at_the_bottom(exams):
+    planner, rand = exams[PERFECT], exams["random"]
     by_name = {d["name"]: d for d in planner["drills"]}
-    # F1 is pure pocketing from a fixed, clear line: a noiseless player makes all ten and earns the bonus
+    # F1 is pure pocketing from a fixed, clear line: a noiseless player makes all ten and earns the bonus;
+    # told "stop", "follow", "draw" it meets the cue-ball demand of the rail drills on (nearly) every shot
     assert by_name["F1 cut shot"]["score"] == 10
+    for name in ("F2 stop shot", "F3 follow shot", "F4 draw shot"):
+        assert by_name[name]["score"] >= 8, name
+    # the top: the Doctorate placement (70-100), a Fargo estimate of a strong player (>= 600)
+    assert planner["total"] >= 70 and planner["placement"] == "Doctorate"
+    assert planner["fargo_estimate"] >= 600
     # random power and direction almost never pot a given ball in a given pocket: it stays at the floor
     # of the five progressive drills (1 each) and scores on no fixed drill
     assert rand["total"] <= 8
-    assert planner["total"] >= rand["total"] + 15
-    assert planner["fargo_estimate"] > rand["fargo_estimate"] + 150
+    assert rand["fargo_estimate"] <= 200
+
+
+def test_the_intent_is_what_makes_the_cue_ball_drills():
+    """The same noiseless planner on F2 (stop) and F4 (draw) at position 4: told the
+    drill's intent it makes the shot; not told (it plays its own game) it does not."""
+    data = load_exam("bu1")
+    player = load_player(PERFECT, defaults={"table": "pool-9ft"}, table="pool-9ft")
+    shooter = ExamShooter(player, "pool-9ft")
+    for code in ("F2", "F4"):
+        d = next(x for x in data["drills"] if x["code"] == code)
+        lay = next(x for x in d["layouts"] if x["position"] == 4)
+        rng = np.random.default_rng(0)
+        assert shooter.play(lay, d.get("zone"), bool(d.get("scratch_allowed", False)), rng), code
+        player.takes_intent = False
+        try:
+            assert not shooter.play(lay, d.get("zone"), bool(d.get("scratch_allowed", False)), rng), code
+        finally:
+            del player.takes_intent
 
 
 # ----------------------------------------------------------------- the command

@@ -171,16 +171,24 @@ class HumanError:
         theta deg, a, b ball radii) with this error; the same layout and
         boundaries as ``ExecutionNoise.perturb`` (row i's normals from
         ``generator_for(rng, i)``)."""
+        n = np.asarray(power, dtype=np.float64).reshape(-1).shape[0]
+        spin = theta is not None or a is not None or b is not None
+        z = ExecutionNoise(1.0, self.max_speed).standard_normals(rng, n, 5 if spin else 2)
+        return self.apply(z, ctx, power, angle, theta, a, b)
+
+    def apply(self, z: np.ndarray, ctx: ShotContext, power, angle, theta=None, a=None, b=None):
+        """``perturb`` with the standard normals given: ``z`` (n, 2) (power, angle)
+        or (n, 5) (and theta, a, b), as ``ExecutionNoise.apply`` takes them
+        (the planner draws its own, in antithetic pairs)."""
         p = np.asarray(power, dtype=np.float64).reshape(-1)
         n = p.shape[0]
-        spin = theta is not None or a is not None or b is not None
+        spin = z.shape[1] == 5
         th0 = np.zeros(n) if theta is None else np.broadcast_to(np.asarray(theta, dtype=np.float64), (n,))
         a0 = np.zeros(n) if a is None else np.broadcast_to(np.asarray(a, dtype=np.float64), (n,))
         sig = self.sigmas(ctx, p * self.max_speed, th0, a0)
         unit = ExecutionNoise(1.0, self.max_speed)
-        z = unit.standard_normals(rng, n, 5 if spin else 2)
         # scale the normals so that ExecutionNoise's rank-1 spreads become this shot's spreads
-        z = z.copy()
+        z = np.array(z, dtype=np.float64, copy=True)
         z[:, 0] *= (sig["V0"] / self.max_speed) / unit.sigma_power
         z[:, 1] *= np.radians(sig["phi_deg"]) / unit.sigma_angle
         if spin:

@@ -21,6 +21,12 @@ per table. ``player.reset(tables)`` says a new game starts on those tables
 per-row extras in ``player.last`` (a dict of (B,) arrays, e.g. the
 network's mean shot) for logs.
 
+A drill's intent (``ShotIntent``: which ball into which pocket, where the
+cue ball must end, a cushion rule) is told to a player that ``takes_intent``
+through ``player.execute(balls, rng, intents=[...])`` (one intent or None
+per table; whole strikes, as ``PlannerPlayer.execute``); a player without
+it is asked through ``act`` and plays its own game.
+
 Players are built from spec strings by ``loader.load_player``. This module
 sits at the bottom of ``agents``: it imports no player.
 """
@@ -34,7 +40,76 @@ import numpy as np
 
 from ..encodings import Balls
 
-__all__ = ["Player", "Transition", "Update"]
+__all__ = ["Player", "Transition", "Update", "ShotIntent", "CueZone", "ZONE_KINDS", "CUSHION_RULES"]
+
+ZONE_KINDS = ("rect", "circle", "touch")       # CueZone.kind
+CUSHION_RULES = (None, "none", "required")     # ShotIntent.cue_cushions
+
+
+@dataclass(frozen=True)
+class CueZone:
+    """Where the cue ball must end, in metres of the physics frame:
+
+    * ``rect``: ``params = (x0, x1, y0, y1)``, the cue ball's centre within
+      ``reach`` m of the rectangle (``reach = R``: the ball overlapping it);
+    * ``circle``: ``params = (cx, cy, radius)``, the centre within ``radius + reach``;
+    * ``touch``: ``ball`` (an index of ``Balls.reds``) the cue ball must reach.
+    """
+
+    kind: str
+    params: tuple[float, ...] = ()
+    reach: float = 0.0
+    ball: int = -1
+
+    def __post_init__(self) -> None:
+        if self.kind not in ZONE_KINDS:
+            raise ValueError(f"cue-ball zone kind must be one of {', '.join(ZONE_KINDS)}, got {self.kind!r}")
+        need = {"rect": 4, "circle": 3, "touch": 0}[self.kind]
+        if len(self.params) != need or (self.kind == "touch" and self.ball < 0):
+            raise ValueError(f"a {self.kind} cue-ball zone needs {need} numbers"
+                             + (" and a ball" if self.kind == "touch" else ""))
+
+    def gap(self, white_xy: np.ndarray) -> np.ndarray:
+        """Distance (m) from cue-ball centres (n, 2) to the zone (0 inside);
+        not for ``touch`` (whether the ball was reached is the simulation's)."""
+        w = np.atleast_2d(np.asarray(white_xy, dtype=np.float64))
+        if self.kind == "rect":
+            x0, x1, y0, y1 = self.params
+            dx = np.maximum.reduce([x0 - w[:, 0], np.zeros(len(w)), w[:, 0] - x1])
+            dy = np.maximum.reduce([y0 - w[:, 1], np.zeros(len(w)), w[:, 1] - y1])
+            d = np.hypot(dx, dy)
+        elif self.kind == "circle":
+            cx, cy, r = self.params
+            d = np.hypot(w[:, 0] - cx, w[:, 1] - cy) - r
+        else:
+            raise ValueError("a touch zone has no gap of its own")
+        return np.maximum(d - self.reach, 0.0)
+
+
+@dataclass(frozen=True)
+class ShotIntent:
+    """What a drill asks of one shot: pot ``ball`` (an index of ``Balls.reds``)
+    in ``pocket`` (an index of the table's pockets, ``Table.pocket_ids``
+    order), the cue ball ending in ``zone`` (None: anywhere), ``cue_cushions``
+    ("none": no cue-ball cushion contact, "required": at least one, None: no
+    rule), ``scratch_ok``: a potted cue ball does not fail the shot (only
+    without a zone). ``scores_position``: whether the zone is part of the demand."""
+
+    ball: int
+    pocket: int
+    zone: CueZone | None = None
+    cue_cushions: str | None = None
+    scratch_ok: bool = False
+
+    def __post_init__(self) -> None:
+        if self.cue_cushions not in CUSHION_RULES:
+            raise ValueError(f"cue_cushions must be one of {CUSHION_RULES}, got {self.cue_cushions!r}")
+        if not 0 <= self.pocket < 6 or self.ball < 0:
+            raise ValueError("a shot intent needs a ball index and a pocket index 0..5")
+
+    @property
+    def scores_position(self) -> bool:
+        return self.zone is not None
 
 
 @dataclass
@@ -81,6 +156,7 @@ class Player:
     batch_invariant: bool = True
     last: dict[str, np.ndarray] | None = None
     games: tuple[str, ...] = ("paper",)  # the games it plays (``game.rules.GAMES``)
+    takes_intent: bool = False  # execute(balls, rng, intents=...) honours a drill's ShotIntent
 
     def act(self, obs: np.ndarray, balls: Sequence[Balls] | None, rng, tables=None) -> np.ndarray:
         raise NotImplementedError

@@ -44,6 +44,7 @@ from ..encodings.observations import ObservationEncoding
 from ..game import BALL_IDS, N_REDS
 from ..physics import POCKETED, BallParams, BallState, Strike, get_table, simulate
 from ..physics.events import EV_BALL_BALL, EV_CUSHION, EV_JAW
+from ..agents.interface import CueZone, ShotIntent
 
 __all__ = ["EXAMS", "EXAM_DIR", "load_exam", "progressive_step", "progressive_score", "count_score", "fargo_from_bu",
            "run_exam", "oracle_exam", "layout_feasibility",
@@ -140,7 +141,34 @@ class _Shooter:
         return np.array([min(max(d[0] * self.dx, lo), self.table.width - lo),
                          min(max(d[1] * self.dy, lo), self.table.length - lo)])
 
-    def what_player_reads(self, cue: np.ndarray, obj: np.ndarray):
+    def intent(self, layout: dict, zone: dict | None, scratch_allowed: bool, cue: np.ndarray,
+               obj: np.ndarray) -> ShotIntent:
+        """The drill shot's demand as the player interface says it (``agents.ShotIntent``):
+        the object ball (red row 0) into the drill's pocket, the cue ball's zone
+        in metres (the ghost ball, a target rectangle, the wagon-wheel target
+        ball: red row 1), the cushion rule, whether a scratch is allowed."""
+        zone = layout.get("zone", zone)
+        R = self.R
+        cz = None
+        if "target_ball" in layout:
+            cz = CueZone("touch", ball=1)
+        elif zone is not None and zone["kind"] == "ghost":
+            u = (obj - cue) / np.linalg.norm(obj - cue)
+            g = obj - 2.0 * R * u
+            cz = CueZone("circle", (float(g[0]), float(g[1]), 2.0 * R))
+        elif zone is not None and zone["kind"] == "rect":
+            cz = CueZone("rect", (zone["x"][0] * self.dx, zone["x"][1] * self.dx, zone["y"][0] * self.dy,
+                                  zone["y"][1] * self.dy), reach=R if zone["overlap"] else 0.0)
+        elif zone is not None:
+            raise ValueError(f"unknown zone kind {zone['kind']!r}")
+        needs_cue_ball = cz is not None or "cue_cushions" in layout
+        return ShotIntent(ball=0, pocket=self.table.pocket_index(layout["pocket"]), zone=cz,
+                          cue_cushions=layout.get("cue_cushions"), scratch_ok=scratch_allowed and not needs_cue_ball)
+
+    def what_player_reads(self, cue: np.ndarray, obj: np.ndarray, target: np.ndarray | None = None):
+        """The observation and ``Balls`` of the drill's table: the cue ball, the
+        object ball as red row 0 and, for a player told the intent, the
+        wagon-wheel target ball as red row 1 (``target``)."""
         pos = np.zeros((1, len(BALL_IDS), 2))
         motion = np.full((1, len(BALL_IDS)), POCKETED, dtype=np.int64)
         pos[0, BALL_IDS.index(CUE)], motion[0, BALL_IDS.index(CUE)] = cue, 0
@@ -150,15 +178,23 @@ class _Shooter:
         reds[0] = obj
         on = np.zeros(N_REDS, dtype=bool)
         on[0] = True
+        if target is not None:
+            reds[1], on[1] = target, True
         balls = [Balls(cue, reds, on, self.table.width, self.table.length)] if self.player.needs_balls else None
         return obs, balls
 
-    def strike(self, cue, obj, rng) -> Strike:
-        """The player's shot at this layout, as a strike of the cue ball."""
-        obs, balls = self.what_player_reads(cue, obj)
+    def strike(self, cue, obj, rng, intent: ShotIntent | None = None, target=None) -> Strike:
+        """The player's shot at this layout, as a strike of the cue ball; a
+        player that takes a drill's intent is told ``intent`` (and shown ``target``)."""
         p = self.player
+        told = intent is not None and getattr(p, "takes_intent", False)
+        obs, balls = self.what_player_reads(cue, obj, target if told else None)
         execute = getattr(p, "execute", None)
-        if callable(execute) and balls is not None:  # whole strikes (a planner with spin)
+        if told:
+            s = execute(balls, [rng], intents=[intent])
+            power, angle = float(s.power[0]), float(s.angle[0])
+            theta, a, b = float(s.theta[0]), float(s.a[0]), float(s.b[0])
+        elif callable(execute) and balls is not None:  # whole strikes (a planner with spin)
             s = execute(balls, [rng])
             power, angle = float(s.power[0]), float(s.angle[0])
             theta, a, b = float(s.theta[0]), float(s.a[0]), float(s.b[0])
@@ -175,7 +211,9 @@ class _Shooter:
         if "target_ball" in layout:
             ids.append(TARGET)
             xy.append(self.xy(layout["target_ball"]))
-        strike = self.strike(cue, obj, rng)
+        intent = self.intent(layout, zone, scratch_allowed, cue, obj) if getattr(self.player, "takes_intent", False) \
+            else None
+        strike = self.strike(cue, obj, rng, intent, xy[2] if "target_ball" in layout else None)
         result = simulate(self.table, BallState.at_rest(ids, np.array(xy)), strike, record=True)
         return judge(result, layout, zone, scratch_allowed, cue, obj, self)
 

@@ -30,6 +30,11 @@ SEARCH_NAMES = ("greedy", "sequence")
 class PlannerConfig:
     rank: float = option(1.0, "execution noise magnitude in tournament units (0: noiseless); the planner plans "
                           "under this noise and is played with it", lo=0.0, hi=1000.0)
+    aim_deg: float | None = option(None, "human error instead of the tournament noise: the cue-angle spread "
+                                   "(deg, 1 sigma) on the reference shot, HumanError.from_skill (rank is then "
+                                   "not used)", lo=0.0, hi=20.0)
+    fargo: float | None = option(None, "a FargoRate level (100..850): sets aim_deg and the strategy settings "
+                                 "of that level (agents.levels, docs/ranks.md)", lo=100.0, hi=850.0)
     max_speed: float = option(6.0, "cue speed (m/s) at power 1, the game's max_speed", lo=0.0, lo_open=True, hi=20.0)
     table: str = option("pool-7ft", "table preset", choices=TABLE_NAMES)
     teacher: bool = option(False, "cheap mode for training targets: geometry and one refinement pass, no "
@@ -99,10 +104,31 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         validate(self, "planner setting ")
+        if self.fargo is not None:
+            self._apply_level()
+        if self.aim_deg is not None and self.rank != _DEFAULTS["rank"]:
+            raise ValueError("planner settings rank (tournament noise) and aim_deg or fargo (human error) both set "
+                             "the execution error; give one")
         if not self.break_speed <= self.max_speed:
             raise ValueError(f"planner setting break_speed must not exceed max_speed, got {self.break_speed!r}")
         if not 0 < self.min_speed < self.max_shot_speed <= self.max_speed:
             raise ValueError("planner settings need 0 < min_speed < max_shot_speed <= max_speed (m/s)")
+
+    def _apply_level(self) -> None:
+        """The settings of level ``fargo`` (``agents.levels.planner_settings``);
+        a setting the level sets may be given too only with the level's value."""
+        from ..levels import check_fargo, planner_settings
+
+        try:
+            settings = planner_settings(check_fargo(self.fargo))
+        except ValueError as exc:
+            raise ValueError(f"planner setting {exc}") from None
+        for key, value in settings.items():
+            current = getattr(self, key)
+            if current != _DEFAULTS[key] and current != value:
+                raise ValueError(f"planner setting {key} is set by fargo={self.fargo:g} (to {value!r}); leave it "
+                                 "out or drop fargo")
+            object.__setattr__(self, key, value)
 
     # ------------------------------------------------------------------ specs
 
@@ -134,3 +160,6 @@ class PlannerConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+_DEFAULTS = {f.name: f.default for f in fields(PlannerConfig)}

@@ -9,6 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from ...encodings import Balls, encode_shots
+from ..human_error import ShotContext
 from ..noise import ExecutionNoise
 from ..interface import Player
 from ..rng import RngLike, check_rng
@@ -57,6 +58,7 @@ class PlannerPlayer(Player):
 
     needs_balls = True
     games = GAMES
+    takes_intent = True
 
     def __init__(self, config: PlannerConfig | None = None, *, action: str = "vector", name: str | None = None,
                  **settings):
@@ -70,6 +72,7 @@ class PlannerPlayer(Player):
         self.name = name or _name(config)
         self.planner = make_planner(config)
         self.noise = ExecutionNoise(config.rank, config.max_speed)
+        self.human = self.planner.human  # HumanError with aim_deg or fargo, else None (the rank's noise)
         self.last_plan: Plan | None = None
         self._teacher = None
         self.last_teach_plan: Plan | None = None
@@ -82,27 +85,66 @@ class PlannerPlayer(Player):
             from .rule_games import RuleGamePlanner
 
             c = self.config
+            # a level's strategy (agents.levels) as the rule planner reads it: the position term, safety
+            # play, how many of the easiest pots it looks at; human error in place of the rank's noise
+            kw = {} if c.fargo is None else {"pots": min(10, c.candidates), "position": c.position_weight > 0,
+                                             "safeties": c.safeties > 0}
             self._rule_planner = RuleGamePlanner(c.rank, c.max_speed, finalists=c.finalists,
-                                                 noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg)
+                                                 noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg,
+                                                 human=self.human, **kw)
         return self._rule_planner.shot(frame, rng)
 
-    def plan(self, balls_list: Sequence[Balls], rng: RngLike) -> Plan:
+    def plan(self, balls_list: Sequence[Balls], rng: RngLike, intents=None) -> Plan:
+        """The intended shots; ``intents``: one ``ShotIntent`` or None per table
+        (a drill's called ball and pocket and its cue-ball demand, honoured by
+        the search: ``planner.intent``)."""
         if len(balls_list) == 0:
             raise ValueError("the planner needs the ball positions of at least one table")
-        p = self.planner.plan(list(balls_list), rng)
+        p = self.planner.plan(list(balls_list), rng) if intents is None else \
+            self.planner.plan(list(balls_list), rng, intents)
         self.last_plan = p
         return p
 
-    def execute(self, balls_list: Sequence[Balls], rng: RngLike) -> Shots:
-        """Plan, then play each table's shot with the execution noise (each
-        row's normals from its own generator, after its planning draws)."""
-        p = self.plan(balls_list, rng)
-        if self.config.spin or self.config.tip_noise:
+    def execute(self, balls_list: Sequence[Balls], rng: RngLike, intents=None) -> Shots:
+        """Plan (with ``intents`` as ``plan``), then play each table's shot with
+        the execution noise (each row's normals from its own generator, after
+        its planning draws)."""
+        p = self.plan(balls_list, rng, intents)
+        full = self.config.spin or self.config.tip_noise
+        if self.human is not None:
+            ctx = self.shot_context(balls_list, p)
+            if full:
+                out = self.human.perturb(rng, ctx, p.power, p.angle, p.theta, p.a, p.b)
+            else:
+                pw, an, _, _, _ = self.human.perturb(rng, ctx, p.power, p.angle)
+                out = (pw, an, p.theta.copy(), p.a.copy(), p.b.copy())
+        elif full:
             out = self.noise.perturb(rng, p.power, p.angle, p.theta, p.a, p.b)
         else:
             pw, an, _, _, _ = self.noise.perturb(rng, p.power, p.angle)
             out = (pw, an, p.theta.copy(), p.a.copy(), p.b.copy())
         return Shots(*out)
+
+    def shot_context(self, balls_list: Sequence[Balls], p: Plan) -> ShotContext:
+        """What makes each planned shot hard for a person (``human_error.ShotContext``):
+        the planned red into its pocket; for a shot with no pot (a safety, a
+        kick) the red nearest the cue ball into the pocket nearest that red."""
+        table = self.planner.model.table
+        pockets = table.pockets[:, :2]
+        cue, obj, pk, others = [], [], [], []
+        for t, b in enumerate(balls_list):
+            on = np.flatnonzero(b.on_table)
+            red = int(p.red[t])
+            if red < 0 or red >= len(b.on_table) or not b.on_table[red]:
+                red = int(on[np.argmin(np.hypot(*(b.reds[on] - b.white).T))]) if on.size else -1
+            o = b.reds[red] if red >= 0 else b.white + np.array([0.3, 0.0])
+            k = int(p.pocket[t]) if p.pocket[t] >= 0 else int(np.argmin(np.hypot(*(pockets - o).T)))
+            cue.append(b.white), obj.append(o), pk.append(pockets[k])
+            others.append(b.reds[[i for i in on if i != red]])
+        ctxs = [ShotContext.from_table(table, cue[t], obj[t], pk[t], others[t], np.degrees([p.angle[t]]))
+                for t in range(len(cue))]
+        return ShotContext(*(np.concatenate([getattr(c, f) for c in ctxs])
+                             for f in ("d1", "d2", "cut_deg", "rail_bridge", "over_ball")))
 
     def act(self, obs, balls, rng, tables=None):
         if balls is None:
@@ -126,6 +168,8 @@ class PlannerPlayer(Player):
 
 
 def _name(cfg: PlannerConfig) -> str:
+    if cfg.fargo is not None:
+        return f"planner:fargo={cfg.fargo:g}"
     extra = ",teacher" if cfg.teacher else ""
     extra += ",spin" if cfg.spin else ""
     extra += f",search={cfg.search}" if cfg.search != "greedy" else ""

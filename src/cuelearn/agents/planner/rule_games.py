@@ -45,6 +45,7 @@ from ...game.rules import CUE, SOLIDS
 from ...game.rules.base import head_string_y
 from ...game.rules_frame import RulesFrame, counts_of, cue_spot_problem, targets_of
 from ...physics import POCKETED, BallParams, BallState, simulate_batch
+from ..human_error import HumanError, ShotContext
 from ..noise import ExecutionNoise
 
 __all__ = ["RuleGamePlanner", "ease", "targets_of", "counts_of"]
@@ -115,10 +116,18 @@ class RuleGamePlanner:
 
     def __init__(self, rank: float = 1.0, max_speed: float = 6.0, powers: int = 5, finalists: int = 8,
                  noise_samples: int = 8, max_cut_deg: float = 80.0, pots: int = 10,
-                 params: BallParams = BallParams()):
+                 params: BallParams = BallParams(), human: HumanError | None = None, position: bool = True,
+                 safeties: bool = True):
+        """``human``: a person's error (``HumanError``) in place of the rank's
+        tournament noise; ``position``: a pot is valued by the next shot's ease
+        (False: every legal pot alike, the easiest chosen); ``safeties``: a
+        shot that pots nothing is valued by what it leaves the opponent
+        (False: every legal hit alike)."""
         self.rank = float(rank)
         self.max_speed = float(max_speed)
         self.noise = ExecutionNoise(self.rank, self.max_speed)
+        self.human = human
+        self.position, self.safety_play = bool(position), bool(safeties)
         self.speeds = np.geomspace(1.0, min(5.0, max_speed), max(1, int(powers)))
         self.finalists = int(finalists)
         self.pots = int(pots)
@@ -154,13 +163,18 @@ class RuleGamePlanner:
                     if val[j, k] <= 0:
                         continue
                     aim = ghost[j, k] - cue
-                    pots.append((val[j, k], cue, math.degrees(math.atan2(aim[1], aim[0])), k if t == EIGHT else -1))
+                    obj = np.asarray(balls[t], dtype=np.float64)
+                    to_p = table.pockets[k, :2] - obj
+                    d1, d2 = float(np.linalg.norm(aim)), float(np.linalg.norm(to_p))
+                    cut = math.degrees(math.acos(float(np.clip(np.dot(aim, to_p) / max(d1 * d2, 1e-12), -1, 1))))
+                    pots.append((val[j, k], cue, math.degrees(math.atan2(aim[1], aim[0])), k if t == EIGHT else -1,
+                                 d1, d2, cut))
         pots.sort(key=lambda p: -p[0])
         rows = []
-        for _, cue, phi, called in pots[:self.pots]:
+        for _, cue, phi, called, d1, d2, cut in pots[:self.pots]:
             for v in self.speeds:
                 for off in _OFFSETS_DEG:
-                    rows.append((cue[0], cue[1], v, phi + off, called))
+                    rows.append((cue[0], cue[1], v, phi + off, called, d1, d2, cut))
         return rows
 
     def _safeties(self, frame: RulesFrame, targets: set[str]):
@@ -175,7 +189,7 @@ class RuleGamePlanner:
             half = math.degrees(math.asin(min(1.0, 2 * R / max(np.linalg.norm(aim), 2 * R))))
             for off in (-0.6 * half, -0.3 * half, 0.0, 0.3 * half, 0.6 * half):
                 for v in _SAFETY_SPEEDS:
-                    rows.append((cue[0], cue[1], v, phi + off, -1))
+                    rows.append((cue[0], cue[1], v, phi + off, -1, float(np.linalg.norm(aim)), 0.0, 0.0))
         return rows
 
     def _break_rows(self, frame: RulesFrame):
@@ -187,7 +201,7 @@ class RuleGamePlanner:
             aim = np.asarray(balls[apex]) - np.array([x, hs])
             phi = math.degrees(math.atan2(aim[1], aim[0]))
             for off in _BREAK_OFFSETS_DEG:
-                rows.append((x, hs, 0.95 * self.max_speed, phi + off, -1))
+                rows.append((x, hs, 0.95 * self.max_speed, phi + off, -1, float(np.linalg.norm(aim)), 0.0, 0.0))
         return rows
 
     # ------------------------------------------------------------------ simulation
@@ -248,10 +262,15 @@ class RuleGamePlanner:
                     made_ball = next(iter(objects & counts))
                     nxt_ctx = {**ctx, "groups": {"shooter": "solids" if made_ball in SOLIDS else "stripes"}}
                 nxt_ctx = {**nxt_ctx, "break": False}
+                if not self.position:
+                    out[i] = 0.75
+                    continue
                 nxt = targets_of(game, after, nxt_ctx) if len(after) > 1 else set()
                 out[i] = 0.5 + 0.5 * ease(table, after, after[CUE], nxt, R)
             elif not legal_hit:
                 out[i] = 0.0
+            elif not self.safety_play:
+                out[i] = 0.25
             else:
                 opp_ctx = dict(ctx, **{"break": False})
                 if game == "eight-ball" and ctx["groups"]["shooter"] is not None:
@@ -274,21 +293,48 @@ class RuleGamePlanner:
         nominal = self._values(frame, rows, self._simulate(frame, rows), targets)
         k = min(self.finalists, len(rows))
         best = np.argsort(-nominal, kind="stable")[:k]
-        if self.rank <= 0 or self.noise_samples <= 0:
+        noiseless = self.rank <= 0 if self.human is None else self.human.aim_deg <= 0
+        if noiseless or self.noise_samples <= 0:
             return rows[best[0]]
         reps = np.repeat(best, self.noise_samples)
         noisy = rows[reps].copy()
-        power, angle, *_ = self.noise.perturb(rng, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
+        power, angle = self._perturb(rng, noisy)
         noisy[:, 2] = power * self.max_speed
         noisy[:, 3] = np.degrees(angle)
         values = self._values(frame, noisy, self._simulate(frame, noisy), targets)
         means = values.reshape(k, self.noise_samples).mean(axis=1)
         return rows[best[int(np.argmax(means))]]
 
+    def _perturb(self, rng, rows: np.ndarray, frame: RulesFrame | None = None):
+        """Rows (n, 8) played with the execution error: (power, angle rad). With
+        human error each row's spreads come from its distances and cut
+        (columns 5-7) and, given the ``frame``, a bridge on a rail or over a ball."""
+        power, angle = rows[:, 2] / self.max_speed, np.radians(rows[:, 3])
+        if self.human is None:
+            p2, a2, *_ = self.noise.perturb(rng, power, angle)
+            return p2, a2
+        ctx = ShotContext.of(rows[:, 5], rows[:, 6], rows[:, 7])
+        if frame is not None:
+            R, table = self.params.R, frame.table
+            x, y = rows[:, 0], rows[:, 1]
+            rail = np.minimum.reduce([x, table.width - x, y, table.length - y]) < 3 * R
+            back = -np.stack([np.cos(angle), np.sin(angle)], axis=1)
+            over = np.zeros(len(rows), dtype=bool)
+            for b, xy in frame.balls.items():
+                if b == CUE:
+                    continue
+                rel = np.asarray(xy)[None] - rows[:, :2]
+                along = np.sum(rel * back, axis=1)
+                across = np.abs(rel[:, 0] * back[:, 1] - rel[:, 1] * back[:, 0])
+                over |= (along > 0) & (along < 0.3) & (across < 2 * R)
+            ctx = ShotContext(ctx.d1, ctx.d2, ctx.cut_deg, rail, over)
+        p2, a2, *_ = self.human.perturb(rng, ctx, power, angle)
+        return p2, a2
+
     def shot(self, frame: RulesFrame, rng) -> dict:
         """``frame.play``'s keyword arguments: the plan played with the execution noise."""
         row = self.plan(frame, rng)
-        power, angle, *_ = self.noise.perturb(rng, np.array([row[2] / self.max_speed]), np.radians([row[3]]))
+        power, angle = self._perturb(rng, row[None], frame)
         kw = {"V0": float(power[0] * self.max_speed), "phi": float(np.degrees(angle[0]) % 360.0)}
         if frame.ball_in_hand is not None:
             kw["cue"] = (float(row[0]), float(row[1]))

@@ -46,10 +46,12 @@ from typing import NamedTuple
 import numpy as np
 
 from ...physics import POCKETED, SLIDING, BallState, simulate_batch
+from ..human_error import HumanError, ShotContext
 from ..noise import ExecutionNoise
 from ..rng import check_rng, generator_for
 from . import geometry as geo
 from .candidates import CandidateShots
+from .intent import TableIntents
 from .config import PlannerConfig
 from .shots import (_IDS, _P, BALL_SPEED, KIND_BANK, KIND_DIRECT, KIND_FALLBACK, KIND_NAMES, N_BALLS,
                     RED_SHARE, Plan, Rows, _wrap, ghost_angle, launch_for, speed_after, table_model, window_grid)
@@ -73,14 +75,21 @@ class Planner(CandidateShots):
         self.cfg = config
         self.model = table_model(config.table)
         self.noise = ExecutionNoise(config.rank, config.max_speed)
+        # human error (aim_deg, or a fargo level) in place of the tournament noise of the rank
+        self.human = HumanError.from_skill(config.aim_deg, config.max_speed) if config.aim_deg is not None else None
+        self.noiseless = config.aim_deg == 0 if self.human is not None else config.rank == 0
         sig_rank = max(config.rank, config.rank_floor)
         self.sigma_phi = ExecutionNoise(sig_rank, config.max_speed).sigma_angle
+        if self.human is not None:  # the reference shot's aim spread at 3 m/s (x1.15), floored as the rank's
+            self.sigma_phi = max(math.radians(1.15 * config.aim_deg),
+                                 ExecutionNoise(config.rank_floor, config.max_speed).sigma_angle)
         self.sigma_model = math.radians(config.model_sigma_deg)
         self.min_cos_cut = math.cos(math.radians(config.max_cut_deg))
         self.R = _P.R
         self.R_win = _P.R * config.window_radius_scale
         self.full_noise = config.spin or config.tip_noise
         self.grid = window_grid(config.table, config.window_radius_scale)
+        self._intents = None  # the TableIntents of the decision under way (``plan``)
 
     # ------------------------------------------------------------------ base
 
@@ -134,14 +143,21 @@ class Planner(CandidateShots):
         return win, tab
 
     def direct_candidates(self, base, tab, k):
-        """The best k pots per table by the geometric estimate (prob >= min_prob)."""
+        """The best k pots per table by the geometric estimate (prob >= min_prob);
+        on a table with an intent, the called ball into the called pocket
+        whatever its estimate (``intent``)."""
         T = tab.shape[0]
         parts = []
+        intents = self._intents
         for t in range(T):
             flat = tab[t].reshape(-1, geo.N_COLS)
             prob = flat[:, geo.C_PROB]
-            order = np.argsort(-prob, kind="stable")[:k]
-            order = order[prob[order] >= self.cfg.min_prob]
+            allowed = None if intents is None else intents.allowed(t, N_BALLS - 1)
+            if allowed is not None:
+                order = allowed[np.isfinite(flat[allowed, geo.C_PHI]) & np.isfinite(flat[allowed, geo.C_AIM])]
+            else:
+                order = np.argsort(-prob, kind="stable")[:k]
+                order = order[prob[order] >= self.cfg.min_prob]
             if order.size == 0:
                 continue
             f = flat[order]
@@ -330,10 +346,20 @@ class Planner(CandidateShots):
 
     # ------------------------------------------------------------------ the decision
 
-    def plan(self, balls_list, rng) -> Plan:
+    def plan(self, balls_list, rng, intents=None) -> Plan:
+        """The shot of each table; ``intents``: one ``ShotIntent`` or None per
+        table (a drill's called ball, pocket and cue-ball demand, ``intent``)."""
         cfg = self.cfg
         T = len(balls_list)
         check_rng(rng, T)
+        self._intents = TableIntents(intents, T) if intents is not None else None
+        try:
+            return self._plan(balls_list, rng, T)
+        finally:
+            self._intents = None
+
+    def _plan(self, balls_list, rng, T) -> Plan:
+        cfg = self.cfg
         tm = {}
         t0 = time.perf_counter()
         base = self.table_arrays(balls_list)
@@ -376,7 +402,7 @@ class Planner(CandidateShots):
         score = prior.copy()
         est_pot = np.full(len(rows), np.nan)
         est_white = np.full(len(rows), np.nan)
-        if cfg.rank > 0 and fin.size:
+        if not self.noiseless and fin.size:
             score_fin = self._noisy(base, win, rows.take(fin), prior[fin], rng)
             score = np.full(len(rows), -np.inf)
             score[fin] = score_fin
@@ -413,6 +439,9 @@ class Planner(CandidateShots):
         at the nearest red; ``best_prob`` (T,) each table's best estimate."""
         cfg = self.cfg
         extra = []
+        intents = self._intents
+        if intents is not None:  # a drill's shot: the called pot only (the nearest-red fallback if none)
+            best_prob = np.where(intents.has, np.inf, best_prob)
         weak = np.flatnonzero(best_prob < cfg.safety_threshold)
         if weak.size and cfg.safeties > 0:
             extra.append(self.safeties(base, weak))
@@ -439,7 +468,11 @@ class Planner(CandidateShots):
         target = np.where((rows.kind == KIND_DIRECT) | (rows.kind == KIND_BANK), rows.red, -1)
         reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, rows.tab, r, target)
         val = self.values(base, win, rows.tab, wpos, rpos, ron)
-        return rows, self._prior(rows, reward, white, tgt, val)
+        prior = self._prior(rows, reward, white, tgt, val)
+        intents = self._intents
+        if intents is not None:
+            prior = np.where(intents.has[rows.tab], intents.value(rows.tab, r, base.pos), prior)
+        return rows, prior
 
     def _prior(self, rows, reward, white, tgt, val):
         """The nominal stage's score of each row from its simulated outcome
@@ -545,7 +578,15 @@ class Planner(CandidateShots):
         rep = np.repeat(np.arange(n), N)
         zr = z.reshape(n * N, k)
         power = rows.V0[rep] / self.cfg.max_speed
-        if self.full_noise:
+        if self.human is not None:  # the person's spreads of each row's shot (distances, cut; no bridge here)
+            ctx = ShotContext.of(rows.L1[rep], rows.L2[rep], np.degrees(np.arccos(np.clip(rows.coscut[rep], -1, 1))))
+            if self.full_noise:
+                p2, a2, th2, ta2, tb2 = self.human.apply(zr, ctx, power, rows.phi[rep], rows.theta[rep], rows.a[rep],
+                                                         rows.b[rep])
+            else:
+                p2, a2, _, _, _ = self.human.apply(zr, ctx, power, rows.phi[rep])
+                th2, ta2, tb2 = rows.theta[rep], rows.a[rep], rows.b[rep]
+        elif self.full_noise:
             p2, a2, th2, ta2, tb2 = self.noise.apply(zr, power, rows.phi[rep], rows.theta[rep], rows.a[rep],
                                                      rows.b[rep])
         else:
@@ -563,6 +604,9 @@ class Planner(CandidateShots):
         reward, reds, white, first, tgt, wpos, rpos, ron = self.outcomes(base, tab, r)
         val = self.values(base, win, tab, wpos, rpos, ron)
         s = reward - cfg.white_penalty * white + cfg.position_weight * 10.0 * val
+        intents = self._intents
+        if intents is not None:
+            s = np.where(intents.has[tab], intents.value(tab, r, base.pos), s)
         return s.reshape(n, N), (reds > 0).reshape(n, N), white.reshape(n, N)
 
     def _spin_stage(self, base, win, rows, prior):

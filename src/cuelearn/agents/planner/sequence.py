@@ -222,10 +222,11 @@ class SequencePlanner(Planner):
 
     # ------------------------------------------------------------------ the decision
 
-    def plan(self, balls_list, rng) -> Plan:
+    def plan(self, balls_list, rng, intents=None) -> Plan:
         cfg = self.cfg
-        if cfg.teacher:
-            return super().plan(balls_list, rng)
+        if cfg.teacher or (intents is not None and any(it is not None for it in intents)):
+            # a drill's shot is one shot with its own demand: the greedy search scores it (``intent``)
+            return super().plan(balls_list, rng, intents)
         T = len(balls_list)
         check_rng(rng, T)
         tm = {}
@@ -271,7 +272,7 @@ class SequencePlanner(Planner):
         t1 = time.perf_counter()
         stats = _Stats(n)
         fin = _per_table_top(rows.tab, prior, cfg.finalists, T)
-        N0 = 1 if cfg.rank == 0 else cfg.noise_samples
+        N0 = 1 if self.noiseless else cfg.noise_samples
         self._sample_into(base, win, rows, fin, N0, 0, rng, stats)
         q = stats.q(prior, cfg.prior_weight)
         score = np.full(n, -np.inf)
@@ -287,7 +288,7 @@ class SequencePlanner(Planner):
             if time.perf_counter() >= deadline:
                 break
             nxt = _halve(rows.tab, score, alive) if rnd > 0 else alive
-            N = 1 if cfg.rank == 0 else cfg.reply_samples * 2 ** rnd
+            N = 1 if self.noiseless else cfg.reply_samples * 2 ** rnd
             if last is not None and time.perf_counter() + last[0] * N * nxt.size / last[1] > deadline:
                 break  # the round would not end within the budget
             alive = nxt
@@ -340,7 +341,7 @@ class SequencePlanner(Planner):
         sub = rows.take(idx)
         n = len(sub)
         k = 5 if self.full_noise else 2
-        z = np.zeros((n, N, k)) if cfg.rank == 0 else self.antithetic_normals(sub.tab, N, k, rng)
+        z = np.zeros((n, N, k)) if self.noiseless else self.antithetic_normals(sub.tab, N, k, rng)
         tab, strikes, rep = self.noisy_strikes(sub, z)
         r = self._full(base, tab, strikes)
         reward, reds, white, _, _, wpos, rpos, ron = self.outcomes(base, tab, r)

@@ -1,0 +1,76 @@
+"""Players by FargoRate level: ``fargo=N`` (FARGO_MIN..FARGO_MAX) mapped onto a
+planner's own settings, in one table (docs/ranks.md gives the sources and
+the reasoning, and the measurements the numbers were set against).
+
+Each anchor level names a person's execution (``aim_deg``: the
+``HumanError.from_skill`` skill number, the cue-angle spread on the
+reference shot) and what a player of that level sees and plans, as the
+planner's options (issue 22 item 2):
+
+* beginner (<= 300): the easiest pot, no position (``position_weight`` 0,
+  few candidates), no safeties, banks or kicks, centre ball only;
+* league (400-500): position one ball ahead (the greedy search's position
+  term), safeties from 500;
+* strong (600 up): spin for position, banks and kicks, and from 700 the run
+  planned (``search=sequence``: the next shots searched from the sampled
+  outcomes).
+
+Between anchors ``aim_deg`` is interpolated geometrically (the spreads fall
+by a like factor per 100 points), the numbers of candidates and the
+position weight linearly; the strategy switches (spin, safeties, kicks,
+search) are those of the anchor at or below the level.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["FARGO_MIN", "FARGO_MAX", "FARGO_ANCHORS", "check_fargo", "aim_deg_at", "planner_settings"]
+
+FARGO_MIN, FARGO_MAX = 100.0, 850.0
+
+# level: aim_deg (HumanError skill), candidates, position_weight, spin, safeties, kicks, search
+FARGO_ANCHORS: tuple[tuple, ...] = (
+    (100, 3.00, 2, 0.0, False, 0, 0, "greedy"),
+    (200, 2.10, 2, 0.0, False, 0, 0, "greedy"),
+    (300, 1.50, 3, 0.0, False, 0, 0, "greedy"),
+    (400, 1.05, 8, 0.6, False, 0, 0, "greedy"),
+    (500, 0.75, 12, 0.6, False, 4, 0, "greedy"),
+    (600, 0.52, 16, 0.6, True, 4, 4, "greedy"),
+    (700, 0.36, 16, 0.6, True, 4, 4, "sequence"),
+    (800, 0.25, 16, 0.6, True, 4, 4, "sequence"),
+    (850, 0.21, 16, 0.6, True, 4, 4, "sequence"),
+)
+_LEVELS = np.array([a[0] for a in FARGO_ANCHORS], dtype=np.float64)
+
+
+def check_fargo(fargo: float) -> float:
+    """``fargo`` as a float; ValueError (one sentence) outside FARGO_MIN..FARGO_MAX."""
+    if isinstance(fargo, bool) or not isinstance(fargo, (int, float)) or not math.isfinite(fargo) \
+            or not FARGO_MIN <= fargo <= FARGO_MAX:
+        raise ValueError(f"fargo must be a FargoRate level from {FARGO_MIN:g} to {FARGO_MAX:g}, got {fargo!r:.40}")
+    return float(fargo)
+
+
+def aim_deg_at(fargo: float) -> float:
+    """The human-error skill number (deg) at a level: geometric between anchors."""
+    f = check_fargo(fargo)
+    return float(np.exp(np.interp(f, _LEVELS, np.log([a[1] for a in FARGO_ANCHORS]))))
+
+
+def planner_settings(fargo: float) -> dict:
+    """The planner settings (``PlannerConfig`` fields) a level sets."""
+    f = check_fargo(fargo)
+    below = FARGO_ANCHORS[int(np.searchsorted(_LEVELS, f, side="right")) - 1]
+    _, _, _, _, spin, safeties, kicks, search = below
+    return {
+        "aim_deg": round(aim_deg_at(f), 4),
+        "candidates": int(round(np.interp(f, _LEVELS, [a[2] for a in FARGO_ANCHORS]))),
+        "position_weight": float(np.interp(f, _LEVELS, [a[3] for a in FARGO_ANCHORS])),
+        "spin": bool(spin),
+        "safeties": int(safeties),
+        "kicks": int(kicks),
+        "search": str(search),
+    }

@@ -1,0 +1,81 @@
+"""Players by FargoRate level (``planner:fargo=N``, ``agents.levels``): a higher
+level beats a lower one on held-out nine-ball frames by more than chance,
+levels outside 100..850 are refused in one sentence, and the level's
+strategy reaches the planner's own settings."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from cuelearn.agents import load_player
+from cuelearn.agents.levels import FARGO_MAX, FARGO_MIN, aim_deg_at, planner_settings
+from cuelearn.agents.loader import SpecError
+from cuelearn.experiments.rule_games import play_frames
+
+HELD_OUT_SEED = 907  # not a seed the levels were calibrated on (docs/ranks.md: 2026)
+FRAMES = 16
+WINS_NEEDED = 12     # of 16: P(>= 12 | a fair coin) = 0.038
+
+
+def _binom_tail(n: int, k: int, p: float = 0.5) -> float:
+    return sum(math.comb(n, j) * p ** j * (1 - p) ** (n - j) for j in range(k, n + 1))
+
+
+def test_a_higher_fargo_beats_a_lower_one_by_more_than_chance_on_held_out_frames():
+    """fargo=750 against fargo=250 over 16 nine-ball frames, breaks alternating.
+
+    Sample size: FargoRate puts 500 points at 2^5 = 32:1 odds (a 97% game
+    share); measured at the calibration seed, 750 took 95% of 60 frames
+    (docs/ranks.md). Winning 12 or more of 16 has a chance of 0.038 for
+    evenly matched players, and of 0.98 for a player who wins 90% of frames,
+    so 16 frames tell the two apart at a 4% false-alarm rate while a level
+    gap well short of the published one would still pass."""
+    assert _binom_tail(FRAMES, WINS_NEEDED) < 0.05
+    assert _binom_tail(FRAMES, WINS_NEEDED, 0.9) > 0.95
+    low, high = load_player("planner:fargo=250"), load_player("planner:fargo=750")
+    per = play_frames(low, high, "nine-ball", FRAMES, seed=HELD_OUT_SEED)
+    won_high = int((per["winner"] == 1).sum())
+    assert won_high >= WINS_NEEDED, f"fargo=750 won {won_high} of {FRAMES} frames against fargo=250"
+
+
+@pytest.mark.parametrize("value", ["99", "851", "0", "-100", "1000", "nan", "inf"])
+def test_a_fargo_outside_the_scale_is_refused_in_one_sentence(value):
+    with pytest.raises(SpecError) as err:
+        load_player(f"planner:fargo={value}")
+    msg = str(err.value)
+    assert "fargo" in msg and "\n" not in msg and msg.count(". ") == 0
+
+
+def test_the_command_refuses_a_fargo_outside_the_scale_with_one_line_and_exit_2():
+    r = subprocess.run([sys.executable, "-m", "cuelearn", "exam", "planner:fargo=900", "--exam", "bu1"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert len(lines) == 1 and "fargo" in lines[0] and "Traceback" not in r.stderr
+
+
+def test_the_ends_of_the_scale_are_accepted_and_a_level_sets_rank_or_fargo_not_both():
+    for f in (FARGO_MIN, FARGO_MAX):
+        assert load_player(f"planner:fargo={f:g}").config.fargo == f
+    with pytest.raises(SpecError, match="give one"):
+        load_player("planner:fargo=500,rank=2")
+    with pytest.raises(SpecError, match="set by fargo"):
+        load_player("planner:fargo=250,spin=true")  # a beginner plays centre ball: the level says so
+
+
+def test_a_level_reaches_the_planners_own_settings():
+    """A beginner plays the easiest pot without position or spin; a league player
+    position one ball ahead; a strong player spin, safeties, kicks and the run
+    planned; the execution error falls with the level."""
+    beginner, league, strong = (load_player(f"planner:fargo={f}").config for f in (200, 450, 750))
+    assert beginner.position_weight == 0 and not beginner.spin and beginner.safeties == 0 and beginner.kicks == 0
+    assert beginner.candidates <= 3 and beginner.search == "greedy"
+    assert league.position_weight > 0 and not league.spin and league.search == "greedy"
+    assert strong.spin and strong.safeties > 0 and strong.kicks > 0 and strong.search == "sequence"
+    aims = [aim_deg_at(f) for f in range(100, 851, 25)]
+    assert all(a > b for a, b in zip(aims, aims[1:]))
+    assert beginner.aim_deg == planner_settings(200)["aim_deg"] and beginner.aim_deg > league.aim_deg > strong.aim_deg
