@@ -74,7 +74,7 @@ def test_a_level_reaches_the_planners_own_settings():
     beginner, league, strong = (load_player(f"planner:fargo={f}").config for f in (200, 450, 750))
     assert beginner.position_weight == 0 and not beginner.spin and beginner.safeties == 0 and beginner.kicks == 0
     assert beginner.candidates <= 3 and beginner.search == "greedy"
-    assert league.position_weight > 0 and not league.spin and league.search == "greedy"
+    assert league.position_weight > 0 and league.spin and league.kicks == 0 and league.search == "greedy"
     assert strong.spin and strong.safeties > 0 and strong.kicks > 0 and strong.search == "sequence"
     aims = [aim_deg_at(f) for f in range(100, 851, 25)]
     assert all(a > b for a, b in zip(aims, aims[1:]))

@@ -10,10 +10,9 @@ planner's options (issue 22 item 2):
 * beginner (<= 300): the easiest pot, no position (``position_weight`` 0,
   few candidates), no safeties, banks or kicks, centre ball only;
 * league (400-500): position one ball ahead (the greedy search's position
-  term), safeties from 500;
-* strong (600 up): spin for position, banks and kicks, and from 700 the run
-  planned (``search=sequence``: the next shots searched from the sampled
-  outcomes).
+  term) with stop, follow and draw (``spin``), safeties from 500;
+* strong (600 up): banks and kicks too, and from 700 the run planned
+  (``search=sequence``: the next shots searched from the sampled outcomes).
 
 Between anchors ``aim_deg`` is interpolated geometrically (the spreads fall
 by a like factor per 100 points), the numbers of candidates and the
@@ -33,15 +32,15 @@ FARGO_MIN, FARGO_MAX = 100.0, 850.0
 
 # level: aim_deg (HumanError skill), candidates, position_weight, spin, safeties, kicks, search
 FARGO_ANCHORS: tuple[tuple, ...] = (
-    (100, 3.00, 2, 0.0, False, 0, 0, "greedy"),
-    (200, 2.10, 2, 0.0, False, 0, 0, "greedy"),
-    (300, 1.50, 3, 0.0, False, 0, 0, "greedy"),
-    (400, 1.05, 8, 0.6, False, 0, 0, "greedy"),
-    (500, 0.75, 12, 0.6, False, 4, 0, "greedy"),
-    (600, 0.52, 16, 0.6, True, 4, 4, "greedy"),
-    (700, 0.36, 16, 0.6, True, 4, 4, "sequence"),
-    (800, 0.25, 16, 0.6, True, 4, 4, "sequence"),
-    (850, 0.21, 16, 0.6, True, 4, 4, "sequence"),
+    (100, 2.60, 2, 0.0, False, 0, 0, "greedy"),
+    (200, 1.80, 2, 0.0, False, 0, 0, "greedy"),
+    (300, 1.20, 3, 0.0, False, 0, 0, "greedy"),
+    (400, 0.32, 8, 0.6, True, 0, 0, "greedy"),
+    (500, 0.14, 12, 0.6, True, 4, 0, "greedy"),
+    (600, 0.06, 16, 0.6, True, 4, 4, "greedy"),
+    (700, 0.025, 16, 0.6, True, 4, 4, "sequence"),
+    (800, 0.010, 16, 0.6, True, 4, 4, "sequence"),
+    (850, 0.005, 16, 0.6, True, 4, 4, "sequence"),
 )
 _LEVELS = np.array([a[0] for a in FARGO_ANCHORS], dtype=np.float64)
 

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, fields
 
 from ...configs import ConfigError, from_dict, leaves, option, parse_text, validate
 from ...physics import TABLE_NAMES
+from ..levels import FARGO_MAX, FARGO_MIN
 
 __all__ = ["PlannerConfig", "SEARCH_NAMES"]
 
@@ -33,8 +34,8 @@ class PlannerConfig:
     aim_deg: float | None = option(None, "human error instead of the tournament noise: the cue-angle spread "
                                    "(deg, 1 sigma) on the reference shot, HumanError.from_skill (rank is then "
                                    "not used)", lo=0.0, hi=20.0)
-    fargo: float | None = option(None, "a FargoRate level (100..850): sets aim_deg and the strategy settings "
-                                 "of that level (agents.levels, docs/ranks.md)", lo=100.0, hi=850.0)
+    fargo: float | None = option(None, "a FargoRate level (FARGO_MIN..FARGO_MAX, 100..850): sets aim_deg and the strategy settings "
+                                 "of that level (agents.levels, docs/ranks.md)", lo=FARGO_MIN, hi=FARGO_MAX)
     max_speed: float = option(6.0, "cue speed (m/s) at power 1, the game's max_speed", lo=0.0, lo_open=True, hi=20.0)
     table: str = option("pool-7ft", "table preset", choices=TABLE_NAMES)
     teacher: bool = option(False, "cheap mode for training targets: geometry and one refinement pass, no "
