@@ -34,7 +34,7 @@ FARGO_MIN, FARGO_MAX = 100.0, 850.0
 FARGO_ANCHORS: tuple[tuple, ...] = (
     (100, 2.60, 2, 0.0, False, 0, 0, "greedy"),
     (200, 1.80, 2, 0.0, False, 0, 0, "greedy"),
-    (300, 1.20, 3, 0.0, False, 0, 0, "greedy"),
+    (300, 0.75, 3, 0.0, False, 0, 0, "greedy"),
     (400, 0.32, 8, 0.6, True, 0, 0, "greedy"),
     (500, 0.14, 12, 0.6, True, 4, 0, "greedy"),
     (600, 0.06, 16, 0.6, True, 4, 4, "greedy"),
