@@ -43,7 +43,7 @@ from ..encodings import Balls
 __all__ = ["Player", "Transition", "Update", "ShotIntent", "CueZone", "ZONE_KINDS", "CUSHION_RULES"]
 
 ZONE_KINDS = ("rect", "circle", "touch")       # CueZone.kind
-CUSHION_RULES = (None, "none", "required")     # ShotIntent.cue_cushions
+CUSHION_RULES = (None, "none", "required", "at_most_one")  # ShotIntent.cue_cushions
 
 
 @dataclass(frozen=True)
@@ -91,8 +91,8 @@ class ShotIntent:
     """What a drill asks of one shot: pot ``ball`` (an index of ``Balls.reds``)
     in ``pocket`` (an index of the table's pockets, ``Table.pocket_ids``
     order), the cue ball ending in ``zone`` (None: anywhere), ``cue_cushions``
-    ("none": no cue-ball cushion contact, "required": at least one, None: no
-    rule), ``scratch_ok``: a potted cue ball does not fail the shot (only
+    ("none": no cue-ball cushion contact, "required": at least one,
+    "at_most_one": one at most in the whole shot, None: no rule), ``scratch_ok``: a potted cue ball does not fail the shot (only
     without a zone). ``scores_position``: whether the zone is part of the demand."""
 
     ball: int

@@ -162,8 +162,11 @@ class _Shooter:
         elif zone is not None:
             raise ValueError(f"unknown zone kind {zone['kind']!r}")
         needs_cue_ball = cz is not None or "cue_cushions" in layout
+        # the wagon wheel allows one rail before the target ball; told as at most one cue-ball cushion in the
+        # shot (stricter: the planner's simulation counts cushions, not their order)
+        cushions = "at_most_one" if "target_ball" in layout else layout.get("cue_cushions")
         return ShotIntent(ball=0, pocket=self.table.pocket_index(layout["pocket"]), zone=cz,
-                          cue_cushions=layout.get("cue_cushions"), scratch_ok=scratch_allowed and not needs_cue_ball)
+                          cue_cushions=cushions, scratch_ok=scratch_allowed and not needs_cue_ball)
 
     def what_player_reads(self, cue: np.ndarray, obj: np.ndarray, target: np.ndarray | None = None):
         """The observation and ``Balls`` of the drill's table: the cue ball, the

@@ -2,7 +2,8 @@
 
 ``TableIntents`` holds one ``ShotIntent`` (or None) per table of a batch.
 With an intent the planner's candidates are the called ball into the called
-pocket only (no safeties, banks or kicks), and a simulated outcome is scored
+pocket only (no safeties, banks or kicks), searched wider (``INTENT_POWERS``
+cue speeds, the spin options at ``INTENT_TIP_SCALES`` tip offsets), and a simulated outcome is scored
 by the drill's demand instead of the game's points and the next shot's
 position (``value``):
 
@@ -25,7 +26,12 @@ from ...physics import POCKETED
 from ..interface import ShotIntent
 from .shots import _P
 
-__all__ = ["TableIntents", "SUCCESS_POINTS"]
+__all__ = ["TableIntents", "SUCCESS_POINTS", "INTENT_POWERS", "INTENT_TIP_SCALES"]
+
+# a drill's shot has one pot to play, so the search is widened: cue speeds per pot (at least), and the
+# spin options at these multiples of ``spin_tip`` (draw, follow, side and their mixes)
+INTENT_POWERS = 12
+INTENT_TIP_SCALES = (0.5, 1.0, 1.6)
 
 SUCCESS_POINTS = 10.0   # a shot that meets the drill's demand
 POCKET_POINTS = 2.0     # the called ball in the called pocket
@@ -84,6 +90,8 @@ class TableIntents:
                 ok = ok and cush[i] == 0
             elif it.cue_cushions == "required":
                 ok = ok and cush[i] > 0
+            elif it.cue_cushions == "at_most_one":
+                ok = ok and cush[i] <= 1
             gap = 0.0
             z = it.zone
             if z is not None:

@@ -51,7 +51,7 @@ from ..noise import ExecutionNoise
 from ..rng import check_rng, generator_for
 from . import geometry as geo
 from .candidates import CandidateShots
-from .intent import TableIntents
+from .intent import INTENT_POWERS, INTENT_TIP_SCALES, TableIntents
 from .config import PlannerConfig
 from .shots import (_IDS, _P, BALL_SPEED, KIND_BANK, KIND_DIRECT, KIND_FALLBACK, KIND_NAMES, N_BALLS,
                     RED_SHARE, Plan, Rows, _wrap, ghost_angle, launch_for, speed_after, table_model, window_grid)
@@ -379,7 +379,8 @@ class Planner(CandidateShots):
             rows = self.sim_windows(base, rows, self.red_speed(mid))
         tm["windows"] = time.perf_counter() - t1
         t1 = time.perf_counter()
-        shots = self.power_grid(rows, cfg.powers)
+        # a drill's shot has one pot to play, so its search is widened (``intent.INTENT_POWERS``)
+        shots = self.power_grid(rows, max(cfg.powers, INTENT_POWERS) if self._intents is not None else cfg.powers)
         shots = self.refine(base, shots, cfg.refine_iters)
         if cfg.spin:
             pass  # expanded after the nominal stage
@@ -624,9 +625,11 @@ class Planner(CandidateShots):
         first = np.searchsorted(tabs, np.arange(T))
         keep = order[(np.arange(order.size) - first[tabs]) < cfg.spin_shots]
         seeds = sub.take(keep)
-        s, e = cfg.spin_tip, cfg.spin_theta
-        options = [(0.0, 0.0, s), (0.0, 0.0, -s), (0.0, s * 0.8, 0.0), (0.0, -s * 0.8, 0.0),
-                   (e, 0.0, s), (e, 0.0, -s), (0.0, 0.6 * s, 0.6 * s), (0.0, -0.6 * s, -0.6 * s)]
+        e = cfg.spin_theta
+        tips = [cfg.spin_tip] if self._intents is None else [f * cfg.spin_tip for f in INTENT_TIP_SCALES]
+        options = [o for s in tips for o in
+                   [(0.0, 0.0, s), (0.0, 0.0, -s), (0.0, s * 0.8, 0.0), (0.0, -s * 0.8, 0.0),
+                    (e, 0.0, s), (e, 0.0, -s), (0.0, 0.6 * s, 0.6 * s), (0.0, -0.6 * s, -0.6 * s)]]
         mults = [1.0] if cfg.spin_speeds == 1 else list(np.geomspace(0.7, 1.4, cfg.spin_speeds))
         parts = []
         for mult in mults:
