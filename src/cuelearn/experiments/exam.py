@@ -17,11 +17,13 @@ rules:
 A shot succeeds when the drill's object ball goes in the drill's pocket and
 the cue ball meets the drill's demand (stops over the ghost ball, ends in a
 target, hits the wagon-wheel target ball, the cushion rule of F5, no scratch
-where it is not allowed). A player chooses its own ball and pocket and has
-no way to be told "stop", "follow" or "land here", so only the cue ball and
-the object ball are shown to it (a wagon-wheel target ball is on the
-simulated table but not in what the player reads); the cue-ball demands are
-met only as far as its own choice of shot meets them (docs/exam.md).
+where it is not allowed). A player that takes a drill's intent (the
+planner: ``takes_intent``) is told it as an ``agents.ShotIntent`` (the
+ball, the pocket, the cue ball's zone in metres, the cushion rule;
+``_Shooter.intent``) and shown the wagon-wheel target ball; any other player
+is shown only the cue ball and the object ball and plays its own game, so
+it meets the cue-ball demands only as far as its own choice of shot does
+(docs/exam.md).
 
 The Fargo estimate: Exam II (run-outs, safeties, kicks, banks, break) needs
 nine-ball, so the BU score (Exam I + Exam II, 0..200) is taken as twice the
