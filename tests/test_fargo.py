@@ -29,7 +29,7 @@ def test_a_higher_fargo_beats_a_lower_one_by_more_than_chance_on_held_out_frames
     """fargo=750 against fargo=250 over 16 nine-ball frames, breaks alternating.
 
     Sample size: FargoRate puts 500 points at 2^5 = 32:1 odds (a 97% game
-    share); measured at the calibration seed, 750 took 95% of 60 frames
+    share); measured at the calibration seed, 750 took all 60 frames
     (docs/ranks.md). Winning 12 or more of 16 has a chance of 0.038 for
     evenly matched players, and of 0.98 for a player who wins 90% of frames,
     so 16 frames tell the two apart at a 4% false-alarm rate while a level
