@@ -12,13 +12,22 @@ ladder continues and ends with the table of an uninterrupted run. Writes
 ``--ray ADDRESS`` plays chunks of frames as Ray tasks on a cluster
 (docs/scale.md); this process appends them to DIR as they come back, so the
 same resume works, and the ladder is the same.
+
+``--game nine-ball|eight-ball``: every pair plays frames of that game under
+the WPA rules (``experiments.rule_games.frame_records``: frame k broken by
+the pair's first player when k is even), Elo from the frames won (a frame
+without a result within ``--max-shots`` counts half); the same results log,
+lock and CRC, ``game`` among DIR's arguments. A player that does not play
+the game is refused before a frame is played; ``--ray`` plays the paper's
+game only.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from .arguments import add_table_argument, check_count, integer, player_spec_help, seed
+from .arguments import (add_game_argument, add_table_argument, check_count, check_game_without_ray, integer,
+                        player_spec_help, seed)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -33,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "it; list the specs weakest first)")
     p.add_argument("--tables", type=integer("--tables"), default=16, help="frames played side by side in a match (default 16)")
     add_table_argument(p)
+    add_game_argument(p)
     p.add_argument("--max-shots", type=integer("--max-shots"), default=300, help="shots of both players that end a frame (default 300)")
     p.add_argument("--json", action="store_true", help="print ladder.json's object")
     p.add_argument("--no-progress", action="store_true")
@@ -55,6 +65,7 @@ def run(args) -> int:
 
     check_common(args)
     check_ray_arguments(args)
+    check_game_without_ray(args)
     if args.ray is not None and args.workers != 1:
         raise UserError("--workers is for this machine's processes; with --ray the cluster's CPUs play")
     if len(args.players) < 2:
@@ -76,10 +87,15 @@ def run(args) -> int:
 
     check_count(args.frames_per_pair, 1, MAX_FRAMES, "--frames-per-pair")
     check_count(args.workers, 1, 64, "--workers")
-    load_all(args.players, args.table)  # every spec checked before a frame is played
+    loaded = load_all(args.players, args.table)  # every spec checked before a frame is played
+    try:
+        for pl in loaded:
+            pl.plays(args.game)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     kw = dict(frames_per_pair=args.frames_per_pair, seed=args.seed, load=partial(load_player, table=args.table),
               workers=args.workers, tables=args.tables, table=args.table, max_shots=args.max_shots,
-              schedule=args.schedule,
+              schedule=args.schedule, game=args.game,
               progress=not (args.no_progress or args.json))
     try:
         if args.ray is not None:
@@ -102,7 +118,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(ladder, sort_keys=True))
         return 0
-    print(f"ladder of {len(args.players)} players, {args.frames_per_pair} frames a pair (seed {args.seed}); "
+    of = "" if args.game == "paper" else f" of {args.game}"
+    print(f"ladder{of} of {len(args.players)} players, {args.frames_per_pair} frames a pair (seed {args.seed}); "
           f"written to {args.out}/ladder.json and ladder.png")
     width = max(len(p["spec"]) for p in ladder["players"])
     step = {s["upper"]: s for s in ladder.get("steps", [])}

@@ -245,8 +245,15 @@ def _worker_player(k: int):
 
 def _worker_task(task) -> tuple[tuple[int, int], list[dict]]:
     (i, j), seed, frames = task
+    kw = dict(_WORKER["kw"])
+    game = kw.pop("game", "paper")
+    if game != "paper":
+        from .rule_games import frame_records
+
+        return (i, j), frame_records(_worker_player(i), _worker_player(j), game, frames, seed=seed,
+                                     table=kw["table"], max_shots=kw["max_shots"])
     res = play_match(_worker_player(i), _worker_player(j), frames=frames, seed=seed,
-                     name_a=_WORKER["names"][i], name_b=_WORKER["names"][j], **_WORKER["kw"])
+                     name_a=_WORKER["names"][i], name_b=_WORKER["names"][j], **kw)
     return (i, j), res.records
 
 
@@ -271,7 +278,7 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
                schedule: str = "all", executor: Callable | None = None, chunk: int | None = None,
                table: str = "pool-7ft", max_shots: int = DEFAULT_MAX_SHOTS, max_speed: float = DEFAULT_MAX_SPEED,
                anchor: str | None = None, prior_draws: float = DEFAULT_PRIOR_DRAWS, n_boot: int = N_BOOT,
-               plot: bool = True, progress: bool = False) -> dict:
+               plot: bool = True, progress: bool = False, game: str = "paper") -> dict:
     """Play the round robin into ``directory`` (resuming what is there) and
     write the ladder (module docstring). Returns the content of ladder.json.
 
@@ -290,6 +297,9 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         anchor, prior_draws, n_boot: the Elo fit's (``elo.fit_elo``).
         plot: write ladder.png.
         progress: a tqdm bar over the frames still to play.
+        game: ``paper`` (``match.play_match``) or a rule game (``rule_games.frame_records``: frames of
+            nine-ball or eight-ball, one at a time; ``tables`` and ``max_speed`` play no part). Every player
+            must play it (``Player.games``); an executor is for the paper's game only.
 
     Raises:
         ValueError: fewer than 2 players, frames_per_pair < 1, workers < 1,
@@ -313,6 +323,12 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
         raise ValueError(f"seed must be an int in [0, 2^63), got {seed!r}")
     if anchor is not None and anchor not in names:
         raise ValueError(f"the anchor {anchor!r} is not one of the ladder's players")
+    from ..game.rules.base import GAMES
+
+    if game not in GAMES:
+        raise ValueError(f"game must be one of {', '.join(GAMES)}, got {game!r:.60}")
+    if game != "paper" and executor is not None:
+        raise ValueError(f"a ladder of {game} is played on this machine, not by an executor")
     F = int(frames_per_pair)
     d = Path(directory)
     pairs = schedule_pairs(len(names), schedule)
@@ -320,6 +336,8 @@ def run_ladder(players: Sequence, directory: str | os.PathLike, *, frames_per_pa
             "max_shots": int(max_shots), "max_speed": float(max_speed)}
     if schedule != "all":  # (ladders written before the option keep their arguments file)
         args["schedule"] = schedule
+    if game != "paper":  # (the paper's ladders keep their arguments file as before)
+        args["game"] = game
     folder = _lock(d)
     try:
         _claim(d, args)
@@ -351,19 +369,24 @@ def _run_locked(d, names, objs, args, pairs, F, seed, load, workers, tables, tab
         for k, p in enumerate(objs):
             if p is None:
                 objs[k] = load(names[k])
+    game = args.get("game", "paper")
     for n, p in zip(names, objs):
         if p is not None:
             check_fixed(n, p)
+            if game != "paper":
+                p.plays(game)
 
     results_path = d / RESULTS_FILE
     offset, crc = _verified_results(d)
-    done = _done_frames(read_results(results_path), names, F, pairs)
+    done = _done_frames(read_results(results_path), names, F, pairs, game)
     todo = []  # (pair, seed, missing frames)
     for i, j in pairs:
         missing = [k for k in range(F) if k not in done[(i, j)]]
         if missing:
             todo.append(((i, j), pair_seed(seed, i, j), missing))
     match_kw = {"tables": int(tables), "table": table, "max_shots": int(max_shots), "max_speed": float(max_speed)}
+    if game != "paper":
+        match_kw["game"] = game
     bar = None
     if progress and todo:
         from tqdm import tqdm
@@ -376,6 +399,12 @@ def _run_locked(d, names, objs, args, pairs, F, seed, load, workers, tables, tab
             if todo:
                 for pair, recs in executor(chunk_tasks(todo, chunk_size), names, match_kw):
                     log.write(recs, tuple(pair))
+        elif int(workers) == 1 and game != "paper":
+            from .rule_games import frame_records
+
+            for (i, j), s, missing in todo:
+                frame_records(objs[i], objs[j], game, missing, seed=s, table=table, max_shots=int(max_shots),
+                              on_frames=lambda recs, pair=(i, j): log.write(recs, pair))
         elif int(workers) == 1:
             for (i, j), s, missing in todo:
                 play_match(objs[i], objs[j], frames=missing, seed=s, name_a=names[i], name_b=names[j],
@@ -388,7 +417,7 @@ def _run_locked(d, names, objs, args, pairs, F, seed, load, workers, tables, tab
             bar.close()
 
     records = read_results(results_path)
-    done = _done_frames(records, names, F, pairs)
+    done = _done_frames(records, names, F, pairs, game)
     missing = [(i, j) for (i, j), ks in done.items() if len(ks) != F]
     if missing:  # pragma: no cover - a bug, not a user error
         raise RuntimeError(f"pair {missing[0]} is missing frames after the run")
@@ -416,7 +445,12 @@ def _claim(d: Path, args: dict) -> None:
         atomic_write_json(ap, args)
 
 
-def _done_frames(records: list[dict], names: list[str], F: int, pairs) -> dict[tuple[int, int], dict[int, dict]]:
+def _done_frames(records: list[dict], names: list[str], F: int, pairs,
+                 game: str = "paper") -> dict[tuple[int, int], dict[int, dict]]:
+    if game == "paper":
+        check = check_record
+    else:
+        from .rule_games import check_frame_record as check
     done = {pair: {} for pair in pairs}
     for r in records:
         try:
@@ -427,7 +461,7 @@ def _done_frames(records: list[dict], names: list[str], F: int, pairs) -> dict[t
             ok = False
         if not ok:
             raise ValueError(f"{RESULTS_FILE} holds a record that is not a frame of this ladder: {r!r}"[:300])
-        why = check_record(r)
+        why = check(r)
         if why:
             raise ValueError(f"{RESULTS_FILE} holds an inconsistent record for frame {k} of {names[i]} v {names[j]} "
                              f"({why}); the results file is damaged; use another folder")
@@ -459,6 +493,12 @@ def _write_ladder(d: Path, names, args, done, anchor, prior_draws, n_boot, seed,
     for (i, j), ks in sorted(done.items()):
         recs = [ks[k] for k in sorted(ks)]
         games.extend((names[i], names[j], r["score_a"]) for r in recs)
+        if "game" in args:  # a rule game: frames won (no result as a draw), pots, fouls, break-and-runs
+            from .rule_games import summarise_frame_records
+
+            pair_rows.append({"a": names[i], "b": names[j], "frames": len(recs),
+                              **summarise_frame_records(recs, seed)})
+            continue
         summ = summarise_frames(recs, seed)
         pair_rows.append({"a": names[i], "b": names[j], "frames": len(recs), "wins": summ["wins"],
                           "draws": summ["draws"], "losses": summ["losses"], "score": summ["score"],

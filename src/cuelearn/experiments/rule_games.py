@@ -35,7 +35,8 @@ from .common import game_rng, layout_seed
 from .evaluate import EvalResult, bootstrap_ci, game_metrics
 
 __all__ = ["RACK_DTYPES", "FRAME_DTYPES", "play_racks", "rack_metrics", "evaluate_rule_player", "RuleEvalResult",
-           "play_frames", "frame_summary", "RULE_METRICS"]
+           "play_frame", "play_frames", "frame_summary", "RULE_METRICS", "frame_records", "check_frame_record",
+           "summarise_frame_records", "RECORD_ENDINGS"]
 
 RACK_DTYPES = {"shots": np.int64, "pots": np.int64, "white": np.int64, "no_hit": np.int64, "fouls": np.int64,
                "reward": np.float64, "cleared": bool, "visits": np.int64}
@@ -113,32 +114,143 @@ def evaluate_rule_player(player, game: str, *, games: int = 32, seed: int = 0, t
                           time.perf_counter() - t0, settings)
 
 
-def play_frames(player_a, player_b, game: str, frames: int = 16, *, seed: int = 0, table: str = "pool-7ft",
+def _frame_list(frames) -> list[int]:
+    """Frame indices: N (0..N-1) or a sequence of distinct indices >= 0 (a ladder's missing frames)."""
+    if isinstance(frames, (int, np.integer)) and not isinstance(frames, bool):
+        return list(range(int(frames)))
+    ks = [int(k) for k in frames]
+    if not ks or len(set(ks)) != len(ks) or min(ks) < 0:
+        raise ValueError("frames must be a number >= 1 or distinct frame indices >= 0")
+    return ks
+
+
+def play_frame(frame: RulesFrame, players, k: int, seed: int, max_shots: int = 200) -> dict:
+    """Frame ``k`` of a match seeded ``seed`` between ``players`` (A, B), on
+    ``frame`` (reset here): A breaks when k is even. Its result depends on
+    (seed, k) and the players alone: the rack from ``layout_seed("eval-layouts",
+    seed, k)``, A's shots drawn from ``game_rng("eval-noise", seed, 2k)``, B's
+    from ``2k + 1``. Returns ``winner`` (0 A, 1 B, -1 no result within
+    ``max_shots``), ``breaker``, ``shots`` [A, B], ``pots`` [A, B] (shots that
+    pot a ball that counts on a legal shot), ``fouls`` [A, B], ``break_and_run``."""
+    breaker = k % 2
+    frame.reset(layout_seed("eval-layouts", seed, k))
+    rngs = (game_rng("eval-noise", seed, 2 * k), game_rng("eval-noise", seed, 2 * k + 1))
+    shots, pots, fouls = [0, 0], [0, 0], [0, 0]
+    while not frame.over and len(frame.shots) < max_shots:
+        side = frame.shooter ^ breaker  # the frame's shooter 0 is whoever broke
+        targets = pottable(frame)
+        shot = frame.play(**players[side].rule_shot(frame, rngs[side]))
+        shots[side] += 1
+        pots[side] += bool(not shot.ruling.fouls and not shot.push_out and any(b in targets for b in shot.potted))
+        fouls[side] += bool(shot.ruling.fouls)
+    return {"winner": -1 if frame.winner is None else frame.winner ^ breaker, "breaker": breaker, "shots": shots,
+            "pots": pots, "fouls": fouls,
+            "break_and_run": frame.winner == 0 and all(s.shooter == 0 for s in frame.shots)}
+
+
+def play_frames(player_a, player_b, game: str, frames=16, *, seed: int = 0, table: str = "pool-7ft",
                 max_shots: int = 200, progress=None) -> dict[str, np.ndarray]:
-    """Per-frame arrays (``FRAME_DTYPES``) of A against B (module docstring);
-    ``winner`` is 0 (A), 1 (B) or -1 (no result within ``max_shots``)."""
-    _check(game, frames, "frames")
-    out = {k: np.zeros(frames, dtype=t) for k, t in FRAME_DTYPES.items()}
+    """Per-frame arrays (``FRAME_DTYPES``) of A against B (module docstring,
+    :func:`play_frame`); ``winner`` is 0 (A), 1 (B) or -1 (no result within
+    ``max_shots``). ``frames``: N (frames 0..N-1) or a list of frame indices."""
+    ks = _frame_list(frames)
+    _check(game, len(ks), "frames")
+    out = {k: np.zeros(len(ks), dtype=t) for k, t in FRAME_DTYPES.items()}
     frame = RulesFrame(game, table)
-    players = (player_a, player_b)
-    for g in range(frames):
-        breaker = g % 2
-        frame.reset(layout_seed("eval-layouts", seed, g))
-        rngs = (game_rng("eval-noise", seed, 2 * g), game_rng("eval-noise", seed, 2 * g + 1))
-        while not frame.over and len(frame.shots) < max_shots:
-            side = frame.shooter ^ breaker  # the frame's shooter 0 is whoever broke
-            targets = pottable(frame)
-            shot = frame.play(**players[side].rule_shot(frame, rngs[side]))
-            key = "ab"[side]
-            out[f"pots_{key}"][g] += bool(not shot.ruling.fouls and any(b in targets for b in shot.potted))
-            out[f"fouls_{key}"][g] += bool(shot.ruling.fouls)
-        out["breaker"][g] = breaker
-        out["shots"][g] = len(frame.shots)
-        out["winner"][g] = -1 if frame.winner is None else frame.winner ^ breaker
-        out["break_and_run"][g] = frame.winner == 0 and all(s.shooter == 0 for s in frame.shots)
+    for g, k in enumerate(ks):
+        r = play_frame(frame, (player_a, player_b), k, seed, max_shots)
+        out["breaker"][g] = r["breaker"]
+        out["shots"][g] = sum(r["shots"])
+        out["winner"][g] = r["winner"]
+        out["break_and_run"][g] = r["break_and_run"]
+        for side, key in ((0, "a"), (1, "b")):
+            out[f"pots_{key}"][g] = r["pots"][side]
+            out[f"fouls_{key}"][g] = r["fouls"][side]
         if progress is not None:
             progress(1)
     return out
+
+
+RECORD_ENDINGS = ("won", "shot limit")  # how a rule-game frame of a ladder ends
+
+
+def frame_records(player_a, player_b, game: str, frames, *, seed: int = 0, table: str = "pool-7ft",
+                  max_shots: int = 200, on_frames=None) -> list[dict]:
+    """The ladder's records of frames ``frames`` (N or indices) of ``game``
+    between A and B, one per frame, in the order played; ``on_frames([rec])``
+    after each. A record: ``frame``, ``breaker`` ("A"/"B"), ``score_a`` (1 A
+    won, 0 B won, 0.5 no result), ``winner`` ("A", "B" or None), ``shots``,
+    ``shots_a``, ``shots_b``, ``pots`` [A, B], ``fouls`` [A, B],
+    ``break_and_run``, ``ended`` (``RECORD_ENDINGS``). As a frame depends on
+    (seed, k) alone, a ladder resumed plays the frames it lacks to the same records. ``seed``: any
+    integer >= 0 (a ladder's pair seed is 63 bits), taken modulo 2^32, the streams' seed range."""
+    seed = int(seed) % 2 ** 32
+    ks = _frame_list(frames)
+    _check(game, len(ks), "frames")
+    frame = RulesFrame(game, table)
+    out = []
+    for k in ks:
+        r = play_frame(frame, (player_a, player_b), k, seed, max_shots)
+        w = r["winner"]
+        rec = {"frame": k, "breaker": "AB"[r["breaker"]], "score_a": 1.0 if w == 0 else 0.0 if w == 1 else 0.5,
+               "winner": None if w < 0 else "AB"[w], "shots": sum(r["shots"]), "shots_a": r["shots"][0],
+               "shots_b": r["shots"][1], "pots": r["pots"], "fouls": r["fouls"],
+               "break_and_run": bool(r["break_and_run"]), "ended": "shot limit" if w < 0 else "won"}
+        out.append(rec)
+        if on_frames is not None:
+            on_frames([rec])
+    return out
+
+
+def _count(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def check_frame_record(rec: dict) -> str | None:
+    """Why ``rec`` is not a consistent record of :func:`frame_records`, or None:
+    the fields with their types, ``score_a`` that of its ``winner``, the
+    breaker that of its frame index, ``shots`` the sum of both players',
+    ``ended`` that of the winner (a record edited by hand reads as damaged)."""
+    try:
+        k, w, score = rec["frame"], rec["winner"], rec["score_a"]
+        shots, sa, sb = rec["shots"], rec["shots_a"], rec["shots_b"]
+        if not _count(k):
+            return f"frame {k!r} is not a frame index"
+        if w not in ("A", "B", None):
+            return f"winner {w!r} is not A, B or null"
+        if isinstance(score, bool) or score != {"A": 1.0, "B": 0.0, None: 0.5}[w]:
+            return f"score_a {score!r} is not the result of winner {w!r}"
+        if rec["breaker"] != "AB"[k % 2]:
+            return f"breaker {rec['breaker']!r} is not the breaker of frame {k}"
+        if not all(_count(x) for x in (shots, sa, sb)) or shots != sa + sb:
+            return f"shots {shots!r} is not shots_a + shots_b ({sa!r} + {sb!r})"
+        for key in ("pots", "fouls"):
+            if not (isinstance(rec[key], list) and len(rec[key]) == 2 and all(_count(x) for x in rec[key])):
+                return f"{key} is not a pair of counts"
+        if not isinstance(rec["break_and_run"], bool):
+            return "break_and_run is not true or false"
+        if rec["ended"] != ("shot limit" if w is None else "won"):
+            return f"ended {rec['ended']!r} is not the ending of winner {w!r}"
+    except (KeyError, TypeError):
+        return "a field is missing or of the wrong kind"
+    return None
+
+
+def summarise_frame_records(records, seed: int = 0) -> dict:
+    """A ladder pair's row from its records: A's wins, losses and frames without
+    a result (``draws``, counted half), A's score with its bootstrap interval,
+    legal pots and fouls per frame of each, shots per frame, break-and-runs."""
+    s = np.array([r["score_a"] for r in records], dtype=np.float64)
+    n = max(1, len(records))
+    return {"wins": int(np.count_nonzero(s == 1.0)), "draws": int(np.count_nonzero(s == 0.5)),
+            "losses": int(np.count_nonzero(s == 0.0)),
+            "score": bootstrap_ci(s, None, np.random.default_rng([int(seed), 0xB007])),
+            "pots_per_frame_a": sum(r["pots"][0] for r in records) / n,
+            "pots_per_frame_b": sum(r["pots"][1] for r in records) / n,
+            "fouls_per_frame_a": sum(r["fouls"][0] for r in records) / n,
+            "fouls_per_frame_b": sum(r["fouls"][1] for r in records) / n,
+            "shots_per_frame": sum(r["shots"] for r in records) / n,
+            "break_and_run": int(sum(r["break_and_run"] for r in records))}
 
 
 def frame_summary(per_frame: dict[str, np.ndarray], seed: int) -> dict:
