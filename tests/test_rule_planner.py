@@ -120,3 +120,71 @@ def test_the_planner_beats_random_in_nine_ball_frames():
     win all 4 with probability 1/16)."""
     per = play_frames(_Planner(), _Random(), "nine-ball", 4, seed=93)
     assert list(per["winner"]) == [0, 0, 0, 0]
+
+
+# ---------------------------------------------------------------- the push out (WPA 2.4)
+
+# After a legal break (push_out_allowed): the 1 far up the table behind three balls, the cue ball in the
+# head corner (no legal pot is likely), and the 1 straight in front of the cue ball near a pocket (easy).
+_SNOOKERED = {"cue": (0.15, 0.25), "1": (0.85, 1.75), "2": (0.55, 1.05), "3": (0.62, 1.15), "4": (0.48, 0.95),
+              "9": (0.7, 1.3)}
+_EASY = {"cue": (0.5, 0.9), "1": (0.5, 1.6), "9": (0.2, 1.0), "5": (0.8, 0.5)}
+
+
+def _after_break(balls):
+    return _position("nine-ball", balls, {"break": False, "push_out_allowed": True})
+
+
+def test_the_planner_pushes_out_when_no_pot_is_likely_and_not_when_one_is_easy():
+    p = RuleGamePlanner(1.0)
+    rng = np.random.default_rng(5)
+    hard = _after_break(_SNOOKERED)
+    assert p.decide(hard, np.random.default_rng(5))[2] < 0.5
+    kw = p.shot(hard, rng)
+    assert kw.get("push_out") is True
+    shot = hard.play(**kw)
+    assert shot.push_out and not shot.ruling.fouls and hard.options == ["play", "pass_back"]
+    easy = _after_break(_EASY)
+    assert p.decide(easy, np.random.default_rng(5))[2] >= 0.5
+    assert "push_out" not in p.shot(easy, rng)
+    # without the rule's option (not the shot after a break) the snookered table is played, not pushed
+    assert "push_out" not in p.shot(_position("nine-ball", _SNOOKERED), rng)
+
+
+def test_after_a_push_out_the_planner_hands_back_a_hard_table_and_plays_an_easy_one():
+    p = RuleGamePlanner(1.0)
+    for balls, want in ((_SNOOKERED, "pass_back"), (_EASY, "play")):
+        f = _position("nine-ball", balls)
+        f.options = ["play", "pass_back"]
+        assert p.option(f, np.random.default_rng(6)) == want
+
+
+def test_the_incoming_player_chooses_after_a_push_out_and_the_record_keeps_it():
+    """play_frame asks the incoming player (``rule_option``); pass_back makes the pusher shoot again;
+    the record's choice replays."""
+    from cuelearn.experiments.rule_games import play_frame
+
+    class PushesAndHandsBack(_Planner):
+        asked = 0
+
+        def rule_shot(self, frame, rng):
+            if frame.may_push_out():
+                return {"V0": 0.8, "phi": 10.0, "push_out": True}
+            return super().rule_shot(frame, rng)
+
+        def rule_option(self, frame, rng):
+            PushesAndHandsBack.asked += 1
+            return "pass_back"
+
+    frame = RulesFrame("nine-ball")
+    play_frame(frame, (PushesAndHandsBack(), PushesAndHandsBack()), 0, seed=2, max_shots=3)
+    s = frame.shots
+    assert not s[0].ruling.fouls  # a legal break: the next shot may be a push out
+    assert s[1].push_out and not s[1].ruling.fouls and PushesAndHandsBack.asked == 1
+    assert s[2].shooter == s[1].shooter  # handed back: the pusher shoots again
+    rec = frame.record()
+    assert rec["shots"][1]["choice"] == "pass_back" and "choice" not in rec["shots"][0]
+    again = RulesFrame.replay(rec)
+    assert [x.shooter for x in again.shots] == [x.shooter for x in s] and again.balls == frame.balls
+    with pytest.raises(ValueError, match="not open"):
+        again.choose("pass_back")

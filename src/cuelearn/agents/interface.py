@@ -91,6 +91,12 @@ class Player:
         those games (``games``) override it."""
         raise ValueError(f"player {self.name} plays {', '.join(self.games)}, not {frame.game}")
 
+    def rule_option(self, frame, rng) -> str:
+        """The option taken when the rules give this player a choice
+        (``frame.options``, e.g. ``play`` or ``pass_back`` after a push out):
+        by default the first, play the table as it lies."""
+        return frame.options[0]
+
     def plays(self, game: str) -> None:
         """ValueError (one sentence) unless the player plays ``game``."""
         if game not in self.games:

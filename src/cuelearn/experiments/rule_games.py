@@ -137,6 +137,10 @@ def play_frame(frame: RulesFrame, players, k: int, seed: int, max_shots: int = 2
     rngs = (game_rng("eval-noise", seed, 2 * k), game_rng("eval-noise", seed, 2 * k + 1))
     shots, pots, fouls = [0, 0], [0, 0], [0, 0]
     while not frame.over and len(frame.shots) < max_shots:
+        if frame.options:  # after a push out: the incoming player plays on or hands the table back
+            side = frame.shooter ^ breaker
+            option = getattr(players[side], "rule_option", None)
+            frame.choose(option(frame, rngs[side]) if option is not None else frame.options[0])
         side = frame.shooter ^ breaker  # the frame's shooter 0 is whoever broke
         targets = pottable(frame)
         shot = frame.play(**players[side].rule_shot(frame, rngs[side]))

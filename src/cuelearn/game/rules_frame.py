@@ -9,10 +9,13 @@ it with the event log, asks the ruleset for its ruling and moves on. Every
 shot is kept in :attr:`RulesFrame.shots`; :meth:`record` / :meth:`replay`
 give the frame back shot for shot (the physics is deterministic).
 
-Where the rules give the incoming player a choice (a pass back after a push
-out, WPA 2.4; the options after an illegal eight-ball break, WPA 3.3), the
-frame takes the ruling's first option (``Ruling.options[0]``: play on), as
-the referee does; docs/game.md says so.
+After a push out (WPA 2.4) the incoming player chooses: :attr:`RulesFrame.options`
+lists ``play`` and ``pass_back``, and :meth:`RulesFrame.choose` takes one
+(``pass_back``: the player who pushed shoots again from the table as it
+lies); playing a shot without choosing takes ``play``. The re-rack options
+after an illegal eight-ball break (WPA 3.3) are not offered: the frame
+takes the ruling's first option (play on), as the referee does;
+docs/game.md says so.
 """
 
 from __future__ import annotations
@@ -26,9 +29,10 @@ from ..physics.engine import Models
 from .rules import CUE, GAMES, SOLIDS, STRIPES, get_ruleset, shot_facts
 from .rules.base import ContextError, Ruling, behind_head_string, head_string_y
 
-__all__ = ["RULE_GAMES", "FrameShot", "RulesFrame", "cue_spot_problem", "targets_of", "counts_of"]
+__all__ = ["RULE_GAMES", "FRAME_OPTIONS", "FrameShot", "RulesFrame", "cue_spot_problem", "targets_of", "counts_of"]
 
 RULE_GAMES = tuple(g for g in GAMES if g != "paper")  # the games a RulesFrame plays
+FRAME_OPTIONS = ("play", "pass_back")  # the options (``rules.base.OPTIONS``) a frame lets a player choose
 
 
 @dataclass(frozen=True)
@@ -128,6 +132,8 @@ class RulesFrame:
         self.outcome: str | None = None
         self.winner: int | None = None
         self.shots: list[FrameShot] = []
+        self.options: list[str] = []          # what the incoming player may choose (FRAME_OPTIONS), now
+        self.choices: dict[int, str] = {}     # shot index -> the option taken after it (other than play)
 
     @property
     def over(self) -> bool:
@@ -144,6 +150,20 @@ class RulesFrame:
 
     def may_push_out(self) -> bool:
         return bool(self.context and self.context.get("push_out_allowed"))
+
+    def choose(self, option: str) -> None:
+        """The incoming player's choice after a push out (WPA 2.4): ``play``
+        (the table as it lies) or ``pass_back`` (the player who pushed shoots
+        again). ValueError (one sentence) when the rules offer no such choice."""
+        if option not in self.options:
+            open_ = ", ".join(self.options) or "none"
+            raise ValueError(f"option {option!r:.40} is not open now (open: {open_})")
+        self.options = []
+        if option == "pass_back":
+            self.shooter = 1 - self.shooter
+            f = self.context["fouls_in_a_row"]
+            self.context = {**self.context, "fouls_in_a_row": {"shooter": f["opponent"], "opponent": f["shooter"]}}
+            self.choices[len(self.shots) - 1] = option
 
     def on_the_eight(self) -> bool:
         """Eight-ball: the shooter's group is cleared, so the eight is its ball and must be called."""
@@ -206,6 +226,7 @@ class RulesFrame:
                          None if cue is None else balls[CUE], bool(push_out), called, ruling, facts.potted_ids,
                          facts.first_hit)
         self.shots.append(shot)
+        self.options = []  # a shot played without a choice takes the table as it lies
         self._advance(ruling)
         return shot
 
@@ -222,13 +243,21 @@ class RulesFrame:
             self.ball_in_hand = ruling.ball_in_hand
         if ruling.turn == "passes":
             self.shooter = 1 - self.shooter
+        if ruling.outcome is None:
+            self.options = [o for o in ruling.options if o in FRAME_OPTIONS]
 
     # ------------------------------------------------------------------ records
 
     def record(self) -> dict:
-        """The frame as JSON: game, table, seed and every shot as played."""
-        return {"game": self.game, "table": self.table.name, "seed": self.seed,
-                "shots": [s.to_json() for s in self.shots]}
+        """The frame as JSON: game, table, seed and every shot as played (with
+        ``"choice": "pass_back"`` on a push out the incoming player handed back)."""
+        shots = []
+        for k, s in enumerate(self.shots):
+            j = s.to_json()
+            if k in self.choices:
+                j["choice"] = self.choices[k]
+            shots.append(j)
+        return {"game": self.game, "table": self.table.name, "seed": self.seed, "shots": shots}
 
     @classmethod
     def replay(cls, record: dict, params: BallParams = BallParams(), models: Models = Models()) -> "RulesFrame":
@@ -239,4 +268,6 @@ class RulesFrame:
             cue = None if s["cue"] is None else (s["cue"]["x"], s["cue"]["y"])
             frame.play(st["V0"], st["phi"], st["theta"], st["a"], st["b"], cue=cue, push_out=s["push_out"],
                        called=s["called"])
+            if s.get("choice"):
+                frame.choose(s["choice"])
         return frame

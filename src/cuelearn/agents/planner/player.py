@@ -75,16 +75,24 @@ class PlannerPlayer(Player):
         self.last_teach_plan: Plan | None = None
         self._rule_planner = None
 
-    def rule_shot(self, frame, rng) -> dict:
-        """A shot of a nine-ball or eight-ball frame (``planner.rule_games``), planned
-        and played at this planner's rank, on the frame's table."""
+    def rule_planner(self):
+        """The planner of the rule games (``planner.rule_games.RuleGamePlanner``) at this rank."""
         if self._rule_planner is None:
             from .rule_games import RuleGamePlanner
 
             c = self.config
             self._rule_planner = RuleGamePlanner(c.rank, c.max_speed, finalists=c.finalists,
                                                  noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg)
-        return self._rule_planner.shot(frame, rng)
+        return self._rule_planner
+
+    def rule_shot(self, frame, rng) -> dict:
+        """A shot of a nine-ball or eight-ball frame (``planner.rule_games``), planned
+        and played at this planner's rank, on the frame's table (a push out where it pays)."""
+        return self.rule_planner().shot(frame, rng)
+
+    def rule_option(self, frame, rng) -> str:
+        """After the opponent's push out: play on when its own pot chance is high enough, else hand it back."""
+        return self.rule_planner().option(frame, rng)
 
     def plan(self, balls_list: Sequence[Balls], rng: RngLike) -> Plan:
         if len(balls_list) == 0:

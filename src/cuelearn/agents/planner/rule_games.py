@@ -47,12 +47,17 @@ from ...game.rules_frame import RulesFrame, counts_of, cue_spot_problem, targets
 from ...physics import POCKETED, BallParams, BallState, simulate_batch
 from ..noise import ExecutionNoise
 
-__all__ = ["RuleGamePlanner", "ease", "targets_of", "counts_of"]
+__all__ = ["RuleGamePlanner", "ease", "targets_of", "counts_of", "PUSH_OUT_POT_CHANCE"]
 
 EIGHT = "8"
 _OFFSETS_DEG = (-0.8, -0.4, 0.0, 0.4, 0.8)
 _SAFETY_SPEEDS = (0.8, 1.2, 1.8)
 _BREAK_OFFSETS_DEG = (-0.3, 0.0, 0.3)
+# The push out (WPA 2.4): pushed when the planned shot's chance of a legal pot is below this; the same
+# chance decides the incoming player's option (play at least this, else hand the table back)
+PUSH_OUT_POT_CHANCE = 0.5
+PUSH_SPEEDS = (0.6, 1.0, 1.6)   # m/s, the cue ball's speed of a push shot
+PUSH_DIRECTIONS = 24            # directions of a push shot, every 15 degrees
 
 
 def _unit(v):
@@ -211,8 +216,10 @@ class RuleGamePlanner:
         strikes[:, 1] = np.mod(rows[:, 3], 360.0)
         return simulate_batch(frame.table, states, strikes, 0, params=self.params, validate=False)
 
-    def _values(self, frame: RulesFrame, rows: np.ndarray, batch, targets: set[str]) -> np.ndarray:
-        """The value (module docstring) of each simulated outcome."""
+    def _values(self, frame: RulesFrame, rows: np.ndarray, batch, targets: set[str],
+                made_out: np.ndarray | None = None) -> np.ndarray:
+        """The value (module docstring) of each simulated outcome; ``made_out``
+        (bool, len(rows)), when given, is set where the outcome is a legal pot or a win."""
         ids = frame.rules.ball_ids
         game, ctx, table, R = frame.game, frame.context, frame.table, self.params.R
         counts = counts_of(game, frame.balls, ctx)
@@ -234,14 +241,20 @@ class RuleGamePlanner:
                     np.count_nonzero(batch.ball_cushion_hits[i][1:] > 0)) >= 4)
             if game == "nine-ball" and "9" in objects:
                 out[i] = 1.0 if legal_hit else 0.0
+                if made_out is not None:
+                    made_out[i] = legal_hit
                 continue
             if game == "eight-ball" and EIGHT in objects and not frame.is_break:
                 called = int(rows[i, 4])
                 ok = legal_hit and targets == {EIGHT} and called >= 0 and \
                     batch.state.pocket[i, ids.index(EIGHT)] == called
                 out[i] = 1.0 if ok else 0.0
+                if made_out is not None:
+                    made_out[i] = ok
                 continue
             made = legal_hit and bool(objects & counts if not frame.is_break else objects)
+            if made_out is not None:
+                made_out[i] = made
             if made:
                 nxt_ctx = dict(ctx)
                 if game == "eight-ball" and not frame.is_break and ctx["groups"]["shooter"] is None:
@@ -265,33 +278,108 @@ class RuleGamePlanner:
 
     def plan(self, frame: RulesFrame, rng) -> np.ndarray:
         """The intended shot: a row (cue x, cue y, V0, phi, called pocket or -1)."""
+        return self.decide(frame, rng)[0]
+
+    def decide(self, frame: RulesFrame, rng) -> tuple[np.ndarray, float, float]:
+        """(the intended shot's row, its mean value, its pot chance): the mean
+        value and the share of legal pots (wins included) of its replays under
+        the execution noise (nominal, without noise, at rank 0)."""
         if frame.is_break:
             rows = np.asarray(self._break_rows(frame))
             targets = {b for b in frame.balls if b != CUE}
         else:
             targets = targets_of(frame.game, frame.balls, frame.context)
             rows = np.asarray(self._candidates(frame, targets) + self._safeties(frame, targets))
-        nominal = self._values(frame, rows, self._simulate(frame, rows), targets)
+        made = np.zeros(len(rows), dtype=bool)
+        nominal = self._values(frame, rows, self._simulate(frame, rows), targets, made)
+        k = min(self.finalists, len(rows))
+        best = np.argsort(-nominal, kind="stable")[:k]
+        if self.rank <= 0 or self.noise_samples <= 0:
+            return rows[best[0]], float(nominal[best[0]]), float(made[best[0]])
+        reps = np.repeat(best, self.noise_samples)
+        noisy = self._noisy(rows[reps], rng)
+        made = np.zeros(len(noisy), dtype=bool)
+        values = self._values(frame, noisy, self._simulate(frame, noisy), targets, made)
+        means = values.reshape(k, self.noise_samples).mean(axis=1)
+        j = int(np.argmax(means))
+        return rows[best[j]], float(means[j]), float(made.reshape(k, self.noise_samples)[j].mean())
+
+    def _noisy(self, rows: np.ndarray, rng) -> np.ndarray:
+        """``rows`` with power and angle drawn under the execution noise."""
+        noisy = rows.copy()
+        power, angle, *_ = self.noise.perturb(rng, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
+        noisy[:, 2] = power * self.max_speed
+        noisy[:, 3] = np.degrees(angle)
+        return noisy
+
+    # ------------------------------------------------------------------ the push out (nine-ball, WPA 2.4)
+
+    def _push_rows(self, frame: RulesFrame) -> np.ndarray:
+        """Push shots from where the cue ball lies: ``PUSH_DIRECTIONS`` directions at each of ``PUSH_SPEEDS``."""
+        cue = frame.balls[CUE]
+        return np.array([(cue[0], cue[1], v, 360.0 * d / PUSH_DIRECTIONS, -1)
+                         for v in PUSH_SPEEDS for d in range(PUSH_DIRECTIONS)], dtype=np.float64)
+
+    def _push_values(self, frame: RulesFrame, rows: np.ndarray, batch) -> np.ndarray:
+        """The pusher's value of each simulated push: the incoming player takes the
+        better of playing the table left (its chance ``e``, the ease of its best
+        pot) and handing it back (the pusher's chance, the same ``e``), so the
+        pusher is left ``min(e, 1 - e)``; a push that pots the cue ball is a foul
+        (ball in hand to the opponent: 0), one that pots the nine spots it (the
+        table is judged without it moved: 0 as well, the planner does not play it)."""
+        ids = frame.rules.ball_ids
+        table, R = frame.table, self.params.R
+        out = np.zeros(len(rows))
+        for i in range(len(rows)):
+            motion = batch.state.motion[i]
+            after = {ids[k]: tuple(batch.state.pos[i, k]) for k in range(len(ids))
+                     if motion[k] != POCKETED and ids[k] in frame.balls}
+            if CUE not in after or "9" not in after:
+                continue
+            targets = targets_of(frame.game, after, {"break": False})
+            e = ease(table, after, after[CUE], targets, R)
+            out[i] = min(e, 1.0 - e)
+        return out
+
+    def push_out(self, frame: RulesFrame, rng) -> np.ndarray:
+        """The push out to play: a row (cue x, cue y, V0, phi, -1) of the push
+        shots (``_push_rows``), the best by :meth:`_push_values` under the
+        execution noise (its ``finalists`` replayed ``noise_samples`` times)."""
+        rows = self._push_rows(frame)
+        nominal = self._push_values(frame, rows, self._simulate(frame, rows))
         k = min(self.finalists, len(rows))
         best = np.argsort(-nominal, kind="stable")[:k]
         if self.rank <= 0 or self.noise_samples <= 0:
             return rows[best[0]]
-        reps = np.repeat(best, self.noise_samples)
-        noisy = rows[reps].copy()
-        power, angle, *_ = self.noise.perturb(rng, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
-        noisy[:, 2] = power * self.max_speed
-        noisy[:, 3] = np.degrees(angle)
-        values = self._values(frame, noisy, self._simulate(frame, noisy), targets)
-        means = values.reshape(k, self.noise_samples).mean(axis=1)
+        noisy = self._noisy(rows[np.repeat(best, self.noise_samples)], rng)
+        means = self._push_values(frame, noisy, self._simulate(frame, noisy)).reshape(k, self.noise_samples).mean(1)
         return rows[best[int(np.argmax(means))]]
 
+    def option(self, frame: RulesFrame, rng) -> str:
+        """After the opponent's push out (``frame.options``): ``play`` when this
+        player's chance to pot from the table as it lies (:meth:`decide`) is at
+        least ``PUSH_OUT_POT_CHANCE``, else ``pass_back`` (the pusher must play it)."""
+        if "pass_back" not in frame.options:
+            return frame.options[0]
+        return "play" if self.decide(frame, rng)[2] >= PUSH_OUT_POT_CHANCE else "pass_back"
+
     def shot(self, frame: RulesFrame, rng) -> dict:
-        """``frame.play``'s keyword arguments: the plan played with the execution noise."""
-        row = self.plan(frame, rng)
+        """``frame.play``'s keyword arguments: the plan played with the execution
+        noise; on the shot after a legal nine-ball break, a push out when the
+        plan's pot chance is below ``PUSH_OUT_POT_CHANCE`` (module docstring)."""
+        push = False
+        if frame.may_push_out():
+            row, _, chance = self.decide(frame, rng)
+            if chance < PUSH_OUT_POT_CHANCE:
+                row, push = self.push_out(frame, rng), True
+        else:
+            row = self.plan(frame, rng)
         power, angle, *_ = self.noise.perturb(rng, np.array([row[2] / self.max_speed]), np.radians([row[3]]))
         kw = {"V0": float(power[0] * self.max_speed), "phi": float(np.degrees(angle[0]) % 360.0)}
         if frame.ball_in_hand is not None:
             kw["cue"] = (float(row[0]), float(row[1]))
+        if push:
+            kw["push_out"] = True
         if frame.on_the_eight():
             pocket = int(row[4]) if row[4] >= 0 else 0
             kw["called"] = {"ball": EIGHT, "pocket": frame.table.pocket_ids[pocket]}
