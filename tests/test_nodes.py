@@ -871,6 +871,8 @@ def test_player_node_stops_cleanly_on_sigterm_while_waiting():
     (["player-node", "random", "--tables", "t1", "--games", "0"], "--games"),
     (["player-node", "random", "--tables", "t1", "--learn"], "does not learn"),
     (["player-node", "/nonexistent/run", "--tables", "t1"], "nonexistent"),
+    (["player-node", "expert:rank=1", "--tables", "t1", "--game", "nine-ball"], "plays paper, not nine-ball"),
+    (["player-node", "planner", "--tables", "t1", "--game", "eight-ball", "--layout", "random"], "starts from the rack"),
 ])
 def test_command_line_mistakes_are_one_line(args, message):
     p = subprocess.run([*CUELEARN, *args], capture_output=True, text=True,
@@ -889,3 +891,62 @@ def test_sim_node_port_in_use_is_a_user_error():
                             endpoint(port)], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert p.returncode == 2
     assert "Address already in use" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+# ---------------------------------------------------------------- the rule games (contract version 2)
+
+
+def test_rule_game_contract_is_versioned_and_the_paper_shot_request_is_unchanged():
+    req = C.decode_rule_shot_request(b'{"V0": 3.5, "phi": 92.0, "cue": {"x": 0.5, "y": 0.4}, "push_out": true, '
+                                     b'"option": "pass_back"}')
+    assert req.to_json() == {"V0": 3.5, "phi": 92.0, "cue": {"x": 0.5, "y": 0.4}, "push_out": True,
+                             "option": "pass_back"}
+    assert req.play_kwargs()["cue"] == (0.5, 0.4)
+    with pytest.raises(ContractError, match="unknown option"):
+        C.decode_rule_shot_request(b'{"V0": 1, "phi": 0, "option": "rerack"}')
+    with pytest.raises(ContractError, match="unknown field 'power'"):
+        C.decode_rule_shot_request(b'{"power": 0.5, "angle": 1.0}')
+    # the paper's shot request takes none of the rule games' fields
+    with pytest.raises(ContractError, match="unknown field 'cue'"):
+        C.decode_shot_request(b'{"power": 0.5, "angle": 1.0, "cue": {"x": 0.5, "y": 0.4}}')
+    # a paper balls message is not a rule game's: one sentence says what to start
+    paper = C.balls_message(0, C.ball_entries(C.BALL_IDS, np.zeros((16, 2)), [False] * 16))
+    with pytest.raises(ContractError, match="start the sim node with --game"):
+        C.check_rule_balls_message(paper, "nine-ball")
+
+
+def test_player_node_plays_nine_ball_frames_on_a_rule_game_sim_node():
+    """A sim node of nine-ball (contract version 2) and a planner player node: every shot of each
+    frame is the player's, the balls topic carries the game and the rules, each game line its
+    winner; the frames end won (the planner at rank 1 wins a frame in about 10 shots)."""
+    port = free_port()
+    sim9 = start_sim(port, "n9", "--game", "nine-ball", "--max-shots", "40")
+    try:
+        with client(port) as s:
+            rec = Recorder(s, ["n9"])
+            deadline = time.monotonic() + WAIT
+            while True:  # reset until the recorder sees that reset's balls (the subscription is up)
+                first = C.check_rule_balls_message(request(s, C.reset_key("n9"), b"", 10.0), "nine-ball")
+                time.sleep(0.3)
+                if first["seq"] in rec.seqs("n9", "balls") or time.monotonic() > deadline:
+                    break
+            assert first["rules"]["context"]["break"] and first["rules"]["ball_in_hand"] == "behind_head_string"
+            with pytest.raises(RequestRejected, match="not open"):  # no push out to answer on a fresh rack
+                request(s, C.shot_key("n9"), b'{"V0": 2.0, "phi": 90.0, "option": "pass_back"}', 10.0)
+            player = Node("player-node", "planner:rank=1", "--tables", "n9", "--games", "2", "--seed", "3",
+                          "--game", "nine-ball", "--connect", endpoint(port))
+            assert player.wait(120) == 0, "\n".join(player.err)
+            games, summary = player.games(), player.summary()
+            assert len(games) == 2 and summary["games"] == 2 and summary["rejected"] == 0
+            for g in games:
+                assert g["ruleset"] == "nine-ball" and g["cleared"] and g["winner"] in (0, 1)
+                assert g["outcome"] in ("shooter_wins", "shooter_loses") and 1 <= g["shots"] <= 40
+            wait_until(lambda: rec.count("n9", "score") >= summary["shots"], what="every score")
+            msgs = [json.loads(p) for p, _ in rec.get("n9", "balls")]
+            assert all(m["version"] == C.RULES_VERSION and m["game"] == "nine-ball" for m in msgs)
+            assert msgs[-1]["rules"]["winner"] is not None and msgs[-1]["rules"]["context"] is None
+            with pytest.raises(RequestRejected, match="is over"):  # the frame is won: a shot is refused
+                request(s, C.shot_key("n9"), b'{"V0": 2.0, "phi": 90.0}', 10.0)
+            assert C.check_rule_balls_message(request(s, C.reset_key("n9"), b"", 10.0), "nine-ball")
+    finally:
+        assert sim9.terminate() == 0

@@ -38,7 +38,7 @@ ACTIVATIONS: tuple[str, ...] = ("sigmoid", "tanh")
 INITS: tuple[str, ...] = ("glorot", "torch")
 EXPERT_CHOICES: tuple[str, ...] = ("first", "nearest")
 EXPERTS: tuple[str, ...] = ("paper", "planner")  # who gives negative reinforcement's targets
-NETWORKS: tuple[str, ...] = ("mlp", "candidates")
+NETWORKS: tuple[str, ...] = ("mlp", "candidates", "rule-candidates")  # rule-candidates: nine-ball, eight-ball
 PAPER_HIDDEN: tuple[int, ...] = (150, 100, 20)
 MAX_LAYER = 4096  # units per hidden layer, at most: larger networks do not fit this project's machines
 # the reinforcement section's format: 2 names the candidate network's steps per stored target
@@ -52,8 +52,9 @@ class NetworkSection:
     candidate scorer of the taught player (``taught``)."""
 
     kind: str = option("mlp", "the network: the paper's MLP on the observation, or a scorer of candidate pots "
-                              "that names the red and pocket it plays and adjusts the shot", choices=NETWORKS,
-                       key="network")
+                              "that names the red and pocket it plays and adjusts the shot (rule-candidates: the "
+                              "same for the legal balls of nine-ball or eight-ball, set by --game)",
+                       choices=NETWORKS, key="network")
     hidden: tuple[int, ...] = option(PAPER_HIDDEN, "hidden layer sizes, comma-separated", lo=1, hi=MAX_LAYER,
                                      max_items=8)
     learning_rate: float = option(0.2, "eta, the step size of back-propagation (paper: 0.2-0.8)", lo=0.0,

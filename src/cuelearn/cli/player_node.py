@@ -2,6 +2,12 @@
 
 Writes one JSON line per finished game to stdout and a summary line at the end; logs go to
 stderr. Runs until ``--games`` games are finished, or until Ctrl-C / SIGTERM.
+
+``--game nine-ball|eight-ball``: the tables are rule-game frames (a sim node started with the
+same ``--game``; contract version 2): the player plays every shot of each frame, its options
+after a push out included; a player that does not play the game is refused, and it does not
+learn (``--learn``). Each game's line adds ``ruleset``, ``fouls``, ``winner`` (0: the breaker)
+and ``outcome``; ``cleared`` is a frame won within the sim node's shot limit.
 """
 
 from __future__ import annotations
@@ -32,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--layout", default=None, choices=("rack", "random"),
                         help="layout every game starts from (default: the sim node's)")
     parser.add_argument("--seed", type=seed, default=None, help=f"seed of the player's shot noise, 0 to {SEED_MAX:,}")
+    from .arguments import add_game_argument
+
+    add_game_argument(parser)
     parser.add_argument("--timeout", type=float, default=30.0, metavar="S",
                         help="seconds without a reply before a sim node counts as gone (default 30)")
     parser.add_argument("--out", default=None, metavar="DIR",
@@ -64,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--games must be at least 1, got {args.games}")
     if args.rank is not None and not (args.rank >= 0 and args.rank < float("inf")):
         raise UserError(f"--rank must be a number >= 0, got {args.rank}")
+    if args.game != "paper" and args.layout == "random":
+        raise UserError(f"{args.game} starts from the rack; --layout random is the paper's game's")
     if not args.timeout > 0:
         raise UserError(f"--timeout must be positive, got {args.timeout}")
     if args.checkpoint_every < 1:
@@ -73,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         brain = make_brain(args.player, rank=args.rank, learn=args.learn, seed=args.seed, out=args.out,
-                           tables=len(tables), table=args.table)
+                           tables=len(tables), table=args.table, game=args.game)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     stop = install_stop_handlers()
@@ -81,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
              brain.describe(), conf.describe())
     try:
         stats = run_player_node(conf, tables, brain, stop, out=sys.stdout, games=args.games, timeout=args.timeout,
-                                reset=ResetRequest(args.layout, None), checkpoint_every=args.checkpoint_every)
+                                reset=ResetRequest(args.layout, None), checkpoint_every=args.checkpoint_every,
+                                game=args.game)
     except ConfigError as exc:
         raise UserError(str(exc)) from None
     summary = stats.summary()

@@ -1,6 +1,8 @@
 """``cuelearn sim-node``: serve one or several tables of the paper's game on the Zenoh graph.
 
 Runs until Ctrl-C or SIGTERM, then closes the session cleanly (exit status 0).
+``--game nine-ball|eight-ball`` serves a two-player frame of that game on each table
+(contract version 2, docs/nodes.md).
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-shots", type=int, default=300, metavar="N",
                         help="shots after which a game is over (default 300, the paper's game)")
     parser.add_argument("--seed", type=seed, default=None, help=f"seed of the tables' random layouts, 0 to {SEED_MAX:,}")
+    from .arguments import add_game_argument
+
+    add_game_argument(parser)
     parser.add_argument("--no-batch", action="store_true",
                         help="simulate each table's shot on its own instead of in one batch per round")
     parser.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
@@ -88,12 +93,13 @@ def run(args: argparse.Namespace) -> int:
     stop = install_stop_handlers()
 
     def ready(node) -> None:
-        log.info("serving table%s %s (%s); ready", "s" if len(tables) > 1 else "", ",".join(tables),
+        of = "" if args.game == "paper" else f" of {args.game}"
+        log.info("serving table%s%s %s (%s); ready", "s" if len(tables) > 1 else "", of, ",".join(tables),
                  conf.describe())
 
     try:
         stats = run_sim_node(conf, tables, stop, ready=ready, table=args.table, layout=args.layout,
-                             max_shots=args.max_shots, seed=args.seed, batch=not args.no_batch)
+                             max_shots=args.max_shots, seed=args.seed, batch=not args.no_batch, game=args.game)
     except ConfigError as exc:
         raise UserError(str(exc)) from None
     for t, s in stats["tables"].items():

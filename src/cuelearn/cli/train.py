@@ -16,6 +16,15 @@ process learns (docs/scale.md): ``--ray-actors`` actors (default one per CPU
 of the cluster), weights sent to them every ``--ray-sync`` steps (default 1;
 with one actor the run is the local run, bit for bit). The run folder is the
 same; ``metadata.json`` states ``ray`` (actors, sync).
+
+``--game nine-ball|eight-ball``: trains the taught network in that game
+(``experiments.rule_train``: network kind ``rule-candidates``, the planner
+in teacher mode, practice racks from the break); the preset must be
+``taught`` (the default) and the flags above set its scorer. The run folder
+holds config.json, model.safetensors (the game in its info) and
+metadata.json, and loads with the one loader like any run (``cuelearn
+evaluate runs/NAME --game nine-ball``); it is not resumed (``--resume``) and
+not trained with ``--ray``.
 """
 
 from __future__ import annotations
@@ -42,6 +51,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     add_flags(p.add_argument_group("configuration"), TrainConfig, skip=_SKIP, presets=PRESETS)
+    from .arguments import add_game_argument
+
+    add_game_argument(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the run's metadata as one JSON object")
     from .ray_args import add_ray_arguments
@@ -64,6 +76,11 @@ def run(args) -> int:
     from .ray_args import check_ray_arguments
 
     check_ray_arguments(args)
+    from .arguments import check_game_without_ray
+
+    check_game_without_ray(args)
+    if args.game != "paper":
+        return _train_rule_game(args)
     if args.ray is None:
         trainer, meta = _train(args, None)
     else:
@@ -95,6 +112,8 @@ def _train(args, cluster):
         def make(config, out, **kw):
             return RayTrainer(config, out, actors=args.ray_actors, sync=args.ray_sync, cpus=cluster.cpus, **kw)
     try:
+        if not args.resume and config_from_args(args).player.network.kind == "rule-candidates":
+            raise UserError("the rule-candidates network plays nine-ball or eight-ball: give --game")
         if args.resume:
             trainer = make(TrainConfig(), out, resume=True, shots=args.shots)
             given = flags_given(args, TrainConfig, skip=_SKIP)
@@ -115,6 +134,33 @@ def _train(args, cluster):
     except lost as exc:
         raise UserError(str(exc)) from None
     return trainer, meta
+
+
+def _train_rule_game(args) -> int:
+    """``--game nine-ball|eight-ball``: the taught network trained in that game (module docstring)."""
+    import json
+
+    from cuelearn.cli.main import UserError
+
+    from ..experiments.rule_train import train_rule_game
+
+    if args.resume:
+        raise UserError(f"a {args.game} run is not resumed; train it again into a new folder")
+    config = config_from_args(args)
+    if config.player.network.kind not in ("candidates", "rule-candidates"):
+        raise UserError(f"--game {args.game} trains the taught network: use --preset taught (the default)")
+    try:
+        meta = train_rule_game(config, args.game, args.out, progress=not (args.no_progress or args.json))
+    except ValueError as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+    if args.json:
+        print(json.dumps(meta, sort_keys=True))
+        return 0
+    print(f"finished: {meta['shots']} shots of {args.game} in {meta['racks']} practice racks, {meta['shots_per_s']} "
+          f"shots/s; legal pots {100 * meta['pot_rate']:.1f}% and fouls {100 * meta['foul_rate']:.1f}% of shots "
+          f"(last 500: {100 * meta['last_500_pot_rate']:.1f}%, {100 * meta['last_500_foul_rate']:.1f}%)")
+    print(f"run folder: {args.out} (cuelearn evaluate {args.out} --game {args.game})")
+    return 0
 
 
 def _report(args, trainer, meta) -> int:

@@ -121,6 +121,27 @@ class RulesFrame:
         self.models = models
         self.reset(seed)
 
+    @classmethod
+    def at(cls, game: str, table: str, balls: dict, context: dict, *, shooter: int = 0,
+           ball_in_hand: str | None = None, options=(), params: BallParams = BallParams()) -> "RulesFrame":
+        """A frame in the middle of a rack, as a message or a referee line tells it: the balls on
+        the table (id -> (x, y) m), the next shot's context (checked by the ruleset: ValueError,
+        one sentence), the shooter, ball in hand and the options open (``FRAME_OPTIONS``)."""
+        frame = cls(game, table, params=params)
+        ids = set(frame.rules.ball_ids)
+        if CUE not in balls or any(b not in ids for b in balls):
+            raise ValueError(f"the balls of a {game} frame are the cue ball and {', '.join(frame.rules.ball_ids[1:])}")
+        frame.balls = {b: (float(balls[b][0]), float(balls[b][1])) for b in frame.rules.ball_ids if b in balls}
+        try:
+            frame.context = frame.rules.check_context(context)
+        except ContextError as exc:
+            raise ValueError(str(exc)) from None
+        if shooter not in (0, 1) or ball_in_hand not in (None, "anywhere", "behind_head_string"):
+            raise ValueError("shooter must be 0 or 1 and ball_in_hand null, 'anywhere' or 'behind_head_string'")
+        frame.shooter, frame.ball_in_hand = int(shooter), ball_in_hand
+        frame.options = [o for o in options if o in FRAME_OPTIONS]
+        return frame
+
     # ------------------------------------------------------------------ state
 
     def reset(self, seed: int | None = None) -> None:

@@ -27,7 +27,7 @@ import numpy as np
 
 from .contract import ShotRequest
 
-__all__ = ["Decision", "Brain", "PlayerBrain", "make_brain", "ONLINE_SUFFIX"]
+__all__ = ["Decision", "Brain", "PlayerBrain", "RuleBrain", "frame_from_message", "make_brain", "ONLINE_SUFFIX"]
 
 ONLINE_SUFFIX = "-online"
 
@@ -183,8 +183,67 @@ class PlayerBrain(Brain):
         return str(self.run.path)
 
 
+def frame_from_message(message: Mapping[str, Any], table: str = "pool-7ft"):
+    """The ``game.RulesFrame`` a rule-game balls message (contract version 2) describes: its balls on
+    the table, the next shot's context, the shooter, ball in hand and the options open."""
+    from cuelearn.game.rules_frame import RulesFrame
+
+    r = message["rules"]
+    if r["context"] is None:
+        raise ValueError("the frame is over: there is no shot to play")
+    balls = {b["id"]: (b["x"], b["y"]) for b in message["balls"] if not b["potted"]}
+    return RulesFrame.at(message["game"], table, balls, r["context"], shooter=r["shooter"],
+                         ball_in_hand=r["ball_in_hand"], options=r["options"])
+
+
+class RuleBrain(Brain):
+    """A player of a rule game on the wire (contract version 2): each balls message becomes the frame
+    it describes (``frame_from_message``); the player takes the option open to it (after a push out,
+    ``Player.rule_option``) and its shot (``Player.rule_shot``) becomes the shot request. It does not learn."""
+
+    def __init__(self, player, game: str, *, seed: int | None = None, table: str = "pool-7ft",
+                 source: str | None = None):
+        player.plays(game)
+        self.player = player
+        self.game = game
+        self.name = player.name
+        self.table = table
+        self.rng = np.random.default_rng(seed)
+        self.source = source
+
+    def describe(self) -> dict[str, Any]:
+        d = self.player.describe()
+        d.update(source=self.source, game=self.game)
+        return d
+
+    def new_game(self, table_id: str) -> None:
+        self.player.reset(None)
+
+    def act(self, balls_messages, table_ids):
+        from .contract import RulePlace, RuleCall, RuleShotRequest
+
+        out = []
+        for msg in balls_messages:
+            frame = frame_from_message(msg, self.table)
+            option = None
+            if frame.options:
+                option = self.player.rule_option(frame, self.rng)
+                frame.choose(option)
+            kw = self.player.rule_shot(frame, self.rng)
+            cue = kw.get("cue")
+            called = kw.get("called")
+            req = RuleShotRequest(float(kw["V0"]), float(kw["phi"]) % 360.0, float(kw.get("theta", 0.0)),
+                                  float(kw.get("a", 0.0)), float(kw.get("b", 0.0)),
+                                  None if cue is None else RulePlace(float(cue[0]), float(cue[1])),
+                                  bool(kw.get("push_out", False)),
+                                  None if called is None else RuleCall(called["ball"], called["pocket"]), option)
+            out.append(Decision(req, None))
+        return out
+
+
 def make_brain(spec: str, *, learn: bool = False, seed: int | None = None, out: str | None = None,
-               tables: int = 1, rank: float | None = None, table: str | None = None) -> PlayerBrain:
+               tables: int = 1, rank: float | None = None, table: str | None = None,
+               game: str = "paper") -> Brain:
     """The brain for a player spec (``agents.load_player``). With ``learn``,
     the online run folder ``out`` (default: the run's folder + ``-online``
     beside it) is created, or continued when it already holds an online run.
@@ -196,6 +255,11 @@ def make_brain(spec: str, *, learn: bool = False, seed: int | None = None, out: 
     from cuelearn.runs.checkpoint import weights_path
 
     defaults = {"rank": rank}
+    if game != "paper":
+        if learn:
+            raise ValueError(f"a player node learns in the paper's game only, not in {game}")
+        return RuleBrain(load_player(spec, defaults=defaults, table=table), game, seed=seed,
+                         table=table or "pool-7ft", source=spec)
     if not learn:
         return PlayerBrain(load_player(spec, defaults=defaults, table=table), seed=seed, source=spec)
     player = load_player(spec, learn=True, seed=seed, defaults=defaults, table=table)

@@ -560,3 +560,205 @@ def score_of_reply(reply: Mapping[str, Any]) -> dict[str, Any]:
 def balls_of_reply(reply: Mapping[str, Any]) -> dict[str, Any]:
     """The balls message inside a shot reply."""
     return {"seq": reply["seq"], "balls": reply["balls"]}
+
+
+# ---------------------------------------------------------------- the rule games (contract version 2)
+#
+# A sim node started with ``--game nine-ball|eight-ball`` serves a two-player frame of that game
+# (``game.RulesFrame``) on each table; its messages carry ``"version": 2`` and ``"game"``, and the
+# rules' state a player needs to choose a shot (``rules``). The paper's messages above (version 1,
+# which names no version) are unchanged. docs/nodes.md, "The rule games (version 2)".
+
+RULES_VERSION = 2
+#: What a rule-game message says of the rules, besides the balls.
+RULES_FIELDS = ("context", "shooter", "ball_in_hand", "options", "on_the_eight", "outcome", "winner")
+RULE_BALLS_FIELDS = ("version", "seq", "game", "balls", "rules")
+RULE_SCORE_FIELDS = ("version", "seq", "game", "potted", "first_hit", "fouls", "legal", "turn", "push_out",
+                     "outcome", "shots", "game_over", "rules")
+RULE_SHOT_REPLY_FIELDS = RULE_SCORE_FIELDS + ("balls",)
+RULE_SHOT_FIELDS = ("V0", "phi", "theta", "a", "b", "cue", "push_out", "called", "option")
+
+
+def _rule_games() -> tuple[str, ...]:
+    from ..game.rules_frame import RULE_GAMES
+
+    return RULE_GAMES
+
+
+@dataclass(frozen=True, config=_STRICT)
+class RulePlace:
+    """Where the cue ball is put when it is in hand, metres."""
+
+    x: _Finite
+    y: _Finite
+
+
+@dataclass(frozen=True, config=_STRICT)
+class RuleCall:
+    """The called ball and pocket (eight-ball, on the eight)."""
+
+    ball: Annotated[str, Field(strict=True)]
+    pocket: Annotated[str, Field(strict=True)]
+
+
+@dataclass(frozen=True, config=_STRICT)
+class RuleShotRequest:
+    """A shot of a rule-game table (version 2): ``{"V0": m/s, "phi": degrees}`` (the referee's
+    strike, ``docs/game.md``) plus optional ``theta``, ``a``, ``b``, ``cue`` ``{"x", "y"}`` (ball in
+    hand), ``push_out`` (nine-ball, the shot after the break), ``called`` ``{"ball", "pocket"}``
+    (eight-ball) and ``option`` (``play`` or ``pass_back``: the choice after the opponent's push
+    out, taken before the shot). The table's rules check the rest when the shot is played."""
+
+    V0: Annotated[float, Field(strict=True, ge=0.0, allow_inf_nan=False)]
+    phi: Annotated[float, Field(strict=True, ge=-PHI_MAX, le=PHI_MAX, allow_inf_nan=False)]
+    theta: _Finite = 0.0
+    a: _Finite = 0.0
+    b: _Finite = 0.0
+    cue: Optional[RulePlace] = None
+    push_out: Annotated[bool, Field(strict=True)] = False
+    called: Optional[RuleCall] = None
+    option: Optional[Annotated[str, Field(strict=True)]] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _nulls(cls, obj):
+        return _drop_nulls(obj)
+
+    @field_validator("option")
+    @classmethod
+    def _option(cls, v):
+        from ..game.rules_frame import FRAME_OPTIONS
+
+        if v is not None and v not in FRAME_OPTIONS:
+            raise ValueError(f"unknown option {v!r:.40}; expected one of {', '.join(FRAME_OPTIONS)}")
+        return v
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"V0": float(self.V0), "phi": float(self.phi)}
+        for name in ("theta", "a", "b"):
+            v = float(getattr(self, name))
+            if v != 0.0:
+                out[name] = v
+        if self.cue is not None:
+            out["cue"] = {"x": float(self.cue.x), "y": float(self.cue.y)}
+        if self.push_out:
+            out["push_out"] = True
+        if self.called is not None:
+            out["called"] = {"ball": self.called.ball, "pocket": self.called.pocket}
+        if self.option is not None:
+            out["option"] = self.option
+        return out
+
+    def encode(self) -> bytes:
+        return dumps(self.to_json())
+
+    def play_kwargs(self) -> dict[str, Any]:
+        """``RulesFrame.play``'s keyword arguments."""
+        return {"V0": float(self.V0), "phi": float(self.phi), "theta": float(self.theta), "a": float(self.a),
+                "b": float(self.b), "cue": None if self.cue is None else (float(self.cue.x), float(self.cue.y)),
+                "push_out": bool(self.push_out),
+                "called": None if self.called is None else {"ball": self.called.ball, "pocket": self.called.pocket}}
+
+
+_RULE_SHOT = TypeAdapter(RuleShotRequest)
+
+
+def decode_rule_shot_request(payload: bytes | str | None) -> RuleShotRequest:
+    """Check a rule-game shot request; raises ``ContractError`` naming the first problem."""
+    obj = _object(loads(payload, "shot request"), "shot request")
+    try:
+        return _RULE_SHOT.validate_python(obj)
+    except ValidationError as exc:
+        order = {"extra_forbidden": 0, "unexpected_keyword_argument": 0, "missing": 1, "missing_argument": 1}
+        e = min(exc.errors(), key=lambda e: order.get(e["type"], 2))
+        name = ".".join(str(x) for x in e["loc"])
+        if order.get(e["type"]) == 0:
+            raise ContractError(f"the shot request has unknown field {name!r}; allowed fields: "
+                                f"{', '.join(RULE_SHOT_FIELDS)}") from None
+        if order.get(e["type"]) == 1:
+            raise ContractError(f"the shot request is missing {name!r}") from None
+        if e["type"] == "value_error":
+            raise ContractError(str(e["ctx"]["error"])) from None
+        raise ContractError(f"{name!r} in the shot request is not valid ({e['msg'].lower()})") from None
+
+
+def rule_ball_entries(ids: Sequence[str], balls: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Every ball of the game in its id order: on the table where ``balls`` (id -> (x, y) m) has it, else potted
+    (at 0, 0)."""
+    return [{"id": b, "x": float(balls[b][0]) if b in balls else 0.0, "y": float(balls[b][1]) if b in balls else 0.0,
+             "potted": b not in balls} for b in ids]
+
+
+def _check_rule_common(obj: Any, fields: tuple[str, ...], what: str, game: str | None) -> dict[str, Any]:
+    obj = _object(obj, what)
+    if obj.get("version") != RULES_VERSION or "game" not in obj:
+        raise ContractError(f"the {what} is not a rule-game message (version {RULES_VERSION} with a game): the "
+                            "table plays the paper's game; start the sim node with --game")
+    if game is not None and obj["game"] != game:
+        raise ContractError(f"the table plays {obj['game']!r:.40}, not {game}")
+    if obj["game"] not in _rule_games():
+        raise ContractError(f"game in the {what} must be one of {', '.join(_rule_games())}")
+    if set(obj) != set(fields):
+        raise ContractError(f"the {what} must have exactly the fields {', '.join(fields)}")
+    if _integer(obj, "seq", what) < 0:
+        raise ContractError(f"seq in the {what} must be >= 0")
+    rules = _object(obj["rules"], f"{what}'s rules")
+    if set(rules) != set(RULES_FIELDS):
+        raise ContractError(f"the {what}'s rules must have exactly the fields {', '.join(RULES_FIELDS)}")
+    if rules["shooter"] not in (0, 1) or isinstance(rules["shooter"], bool):
+        raise ContractError(f"shooter in the {what} must be 0 or 1")
+    if not isinstance(rules["options"], list):
+        raise ContractError(f"options in the {what} must be a list")
+    if rules["context"] is not None and not isinstance(rules["context"], dict):
+        raise ContractError(f"context in the {what} must be an object or null")
+    return obj
+
+
+def _check_rule_balls(balls: Any, game: str, what: str) -> None:
+    from ..game.rules import get_ruleset
+
+    ids = get_ruleset(game).ball_ids
+    if not isinstance(balls, list) or len(balls) != len(ids):
+        raise ContractError(f"the {what} must list all {len(ids)} balls of {game}")
+    for expected, ball in zip(ids, balls):
+        if not isinstance(ball, dict) or set(ball) != set(BALL_FIELDS):
+            raise ContractError(f"each ball in the {what} must have exactly the fields {', '.join(BALL_FIELDS)}")
+        if ball["id"] != expected:
+            raise ContractError(f"the {what} lists ball {ball['id']!r} where {expected!r} belongs")
+        _number(ball, "x", what)
+        _number(ball, "y", what)
+        _boolean(ball, "potted", what)
+
+
+def check_rule_balls_message(obj: Any, game: str | None = None) -> dict[str, Any]:
+    """A rule-game balls message (the reply to a reset, and the ``balls`` topic); ``game``: the one expected."""
+    what = "balls message"
+    obj = _check_rule_common(obj, RULE_BALLS_FIELDS, what, game)
+    _check_rule_balls(obj["balls"], obj["game"], what)
+    return obj
+
+
+def check_rule_shot_reply(obj: Any, game: str | None = None) -> dict[str, Any]:
+    what = "shot reply"
+    obj = _check_rule_common(obj, RULE_SHOT_REPLY_FIELDS, what, game)
+    _check_rule_balls(obj["balls"], obj["game"], what)
+    if _integer(obj, "shots", what) < 0:
+        raise ContractError(f"shots in the {what} must be >= 0")
+    for name in ("legal", "push_out", "game_over"):
+        _boolean(obj, name, what)
+    if not isinstance(obj["potted"], list) or not isinstance(obj["fouls"], list):
+        raise ContractError(f"potted and fouls in the {what} must be lists")
+    return obj
+
+
+def decode_rule_balls_message(payload: bytes | str, game: str | None = None) -> dict[str, Any]:
+    return check_rule_balls_message(loads(payload, "balls message"), game)
+
+
+def decode_rule_shot_reply(payload: bytes | str, game: str | None = None) -> dict[str, Any]:
+    return check_rule_shot_reply(loads(payload, "shot reply"), game)
+
+
+def rule_balls_of_reply(reply: Mapping[str, Any]) -> dict[str, Any]:
+    """The balls message inside a rule-game shot reply."""
+    return {k: reply[k] for k in RULE_BALLS_FIELDS}

@@ -98,11 +98,15 @@ class GameRecord:
     seconds: float = 0.0
     cleared: bool = False
     first_shot: int = 0       # the node's shot counter when the game started
+    rules: dict[str, Any] | None = None   # a rule game's: its name, fouls, winner, outcome
 
     def to_json(self) -> dict[str, Any]:
-        return {"table": self.table, "game": self.game, "shots": self.shots, "total": self.total,
-                "reds_potted": self.reds_potted, "white_potted": self.white_potted, "hit_red": self.hit_red,
-                "cleared": self.cleared, "seconds": round(self.seconds, 3)}
+        out = {"table": self.table, "game": self.game, "shots": self.shots, "total": self.total,
+               "reds_potted": self.reds_potted, "white_potted": self.white_potted, "hit_red": self.hit_red,
+               "cleared": self.cleared, "seconds": round(self.seconds, 3)}
+        if self.rules is not None:
+            out.update(self.rules)
+        return out
 
 
 @dataclass
@@ -154,7 +158,7 @@ class PlayerNode:
     def __init__(self, session, table_ids: Sequence[str], brain: Brain, *, games: int | None = None,
                  timeout: float = DEFAULT_TIMEOUT, reset: ResetRequest = ResetRequest(),
                  on_game: Callable[[GameRecord], None] | None = None, checkpoint_every: int = 1000,
-                 backoff_max: float = BACKOFF_MAX):
+                 backoff_max: float = BACKOFF_MAX, game: str = "paper"):
         import zenoh
         from zenoh.handlers import Callback
 
@@ -170,6 +174,7 @@ class PlayerNode:
         self.checkpoint_every = int(checkpoint_every)
         self.backoff_max = float(backoff_max)
         self.stats = PlayerStats()
+        self.game_name = game  # "paper", or a rule game: contract version 2's messages
         self._events: queue.Queue = queue.Queue()
         self._claimed = 0
         self._game_no = 0
@@ -283,7 +288,10 @@ class PlayerNode:
             self._lost(tab, kind, f"error reply: {message}")
             return
         try:
-            if kind == C.RESET:
+            if self.game_name != "paper":
+                msg = (C.decode_rule_balls_message(payload, self.game_name) if kind == C.RESET
+                       else C.decode_rule_shot_reply(payload, self.game_name))
+            elif kind == C.RESET:
                 msg = C.decode_balls_message(payload)
             else:
                 msg = C.decode_shot_reply(payload)
@@ -302,6 +310,8 @@ class PlayerNode:
             tab.seq = msg["seq"]
             self._game_no += 1
             tab.record = GameRecord(tab.table_id, self._game_no, first_shot=self.stats.shots)
+            if self.game_name != "paper":
+                tab.record.rules = {"ruleset": self.game_name, "fouls": 0, "winner": None, "outcome": None}
             tab.started = time.perf_counter()
             tab.state = READY
             return
@@ -322,10 +332,20 @@ class PlayerNode:
         self.stats.shots += 1
         rec = tab.record
         rec.shots += 1
-        rec.total += reply["reward"]
-        rec.reds_potted += len(reply["potted"])
-        rec.white_potted += int(reply["white_potted"])
-        rec.hit_red += int(reply["hit_red"])
+        if rec.rules is not None:  # a rule game: object balls for reds, a legal first hit for hit_red
+            objects = [b for b in reply["potted"] if b != "cue"]
+            rec.total += len(objects) if reply["legal"] else 0
+            rec.reds_potted += len(objects)
+            rec.white_potted += int("cue" in reply["potted"])
+            rec.hit_red += int(reply["first_hit"] is not None)
+            rec.rules["fouls"] += int(bool(reply["fouls"]))
+            rec.rules["winner"] = reply["rules"]["winner"]
+            rec.rules["outcome"] = reply["rules"]["outcome"]
+        else:
+            rec.total += reply["reward"]
+            rec.reds_potted += len(reply["potted"])
+            rec.white_potted += int(reply["white_potted"])
+            rec.hit_red += int(reply["hit_red"])
         if tab.decision is not None:
             self.brain.learn(tab.decision, reply, rec)
             tab.decision = None
@@ -335,11 +355,14 @@ class PlayerNode:
             path = self.brain.checkpoint()
             if path:
                 log.info("checkpoint written to %s", path)
-        tab.balls = C.balls_of_reply(reply)
+        tab.balls = C.rule_balls_of_reply(reply) if rec.rules is not None else C.balls_of_reply(reply)
         tab.seq = reply["seq"]
         if reply["game_over"]:
             rec.seconds = time.perf_counter() - tab.started
-            rec.cleared = all(b["potted"] for b in reply["balls"] if b["id"] != C.BALL_IDS[0])
+            if rec.rules is not None:  # a rule game: cleared when the frame was won (not cut by the shot limit)
+                rec.cleared = reply["rules"]["winner"] is not None
+            else:
+                rec.cleared = all(b["potted"] for b in reply["balls"] if b["id"] != C.BALL_IDS[0])
             self.brain.game_over(rec, rec.cleared)
             self.stats.games.append(rec)
             tab.record = None

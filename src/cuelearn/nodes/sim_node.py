@@ -168,6 +168,102 @@ class TableCore:
         return self._frame(fields, render)
 
 
+class RuleFrame(Frame):
+    """The messages of one request on a rule-game table (contract version 2): the balls message
+    and, for a shot, the score (the reply less its balls), encoded whole."""
+
+    def __post_init__(self) -> None:
+        pass
+
+    @property
+    def reply(self) -> dict[str, Any]:
+        return {**self.score, "balls": self.balls["balls"]} if self.score is not None else self.balls
+
+    def balls_payload(self) -> bytes:
+        return C.dumps(self.balls)
+
+    def reply_payload(self) -> bytes:
+        return C.dumps(self.reply)
+
+
+def frame_rules(frame) -> dict[str, Any]:
+    """What a rule-game message says of the rules (``contract.RULES_FIELDS``) of a ``RulesFrame``."""
+    return {"context": frame.context, "shooter": frame.shooter, "ball_in_hand": frame.ball_in_hand,
+            "options": list(frame.options), "on_the_eight": frame.on_the_eight(), "outcome": frame.outcome,
+            "winner": frame.winner}
+
+
+class RuleTableCore:
+    """One table of a rule game (``game.RulesFrame``, two players at one table) with contract version 2's
+    messages; no networking. A reset racks from its seed (default: the table's seed stream); a game is
+    over when the frame has a winner or after ``max_shots`` shots."""
+
+    rules = True
+
+    def __init__(self, table_id: str, *, game: str = "nine-ball", table: str = DEFAULT_TABLE,
+                 max_shots: int = DEFAULT_MAX_SHOTS, seed: int | None = None,
+                 renderer: Callable[[Any], np.ndarray] | None = None):
+        from cuelearn.game.rules_frame import RulesFrame
+
+        self.table_id = C.check_table_id(table_id)
+        self.frame = RulesFrame(game, table, seed)
+        self.game = game
+        self.max_shots = int(max_shots)
+        self.renderer = renderer
+        self._seeds = np.random.default_rng(seed)
+        self.seq = -1
+
+    @property
+    def game_over(self) -> bool:
+        return self.frame.over or len(self.frame.shots) >= self.max_shots
+
+    def balls_message(self, seq: int) -> dict[str, Any]:
+        return {"version": C.RULES_VERSION, "seq": int(seq), "game": self.game,
+                "balls": C.rule_ball_entries(self.frame.rules.ball_ids, self.frame.balls),
+                "rules": frame_rules(self.frame)}
+
+    def _frame(self, score: dict[str, Any] | None, render: bool) -> RuleFrame:
+        self.seq += 1
+        balls = self.balls_message(self.seq)
+        if score is not None:
+            score = {"version": C.RULES_VERSION, "seq": self.seq, "game": self.game, **score,
+                     "rules": balls["rules"]}
+        draw = None
+        if render and self.renderer is not None:
+            state, renderer = self.frame.state(), self.renderer
+            draw = lambda: renderer(state)  # noqa: E731
+        return RuleFrame(self.seq, balls, score, render=draw)
+
+    def decode_shot(self, payload) -> C.RuleShotRequest:
+        return C.decode_rule_shot_request(payload)
+
+    def reset(self, req: ResetRequest = ResetRequest(), render: bool = True) -> RuleFrame:
+        if req.layout == "random":
+            raise ContractError(f"{self.game} starts from the rack; a random layout is the paper's game's")
+        self.frame.reset(int(self._seeds.integers(0, 2 ** 63)) if req.seed is None else req.seed)
+        return self._frame(None, render)
+
+    def play(self, req: C.RuleShotRequest, render: bool = True) -> RuleFrame:
+        """Take the option the request names (if any), then play its shot (``RulesFrame.play``);
+        ``ContractError`` (nothing changes) for what the rules refuse."""
+        if self.game_over:
+            raise ContractError(f"the game on table {self.table_id} is over; send a reset to start a new one")
+        f = self.frame
+        saved = (f.shooter, f.context, list(f.options), dict(f.choices))
+        try:
+            if req.option is not None:
+                f.choose(req.option)
+            shot = f.play(**req.play_kwargs())
+        except ValueError as exc:
+            f.shooter, f.context, f.options, f.choices = saved
+            raise ContractError(str(exc).rstrip(".")) from None
+        r = shot.ruling
+        score = {"potted": list(shot.potted), "first_hit": shot.first_hit, "fouls": list(r.fouls),
+                 "legal": r.legal, "turn": r.turn, "push_out": shot.push_out, "outcome": r.outcome,
+                 "shots": len(f.shots), "game_over": self.game_over}
+        return self._frame(score, render)
+
+
 def simulate_round(cores: Sequence[TableCore], strikes: Sequence[Any]) -> list[Any]:
     """Simulate one shot on each of several tables at once (``simulate_batch``); every table
     must use the same table preset. Returns one ``ShotResult`` per table."""
@@ -220,20 +316,31 @@ class SimNode:
 
     def __init__(self, session, table_ids: Sequence[str], *, table: str = DEFAULT_TABLE,
                  layout: str = DEFAULT_LAYOUT, max_shots: int = DEFAULT_MAX_SHOTS, seed: int | None = None,
-                 renderer: Callable[[Any], np.ndarray] | None = None, batch: bool = True, warm_up: bool = True):
+                 renderer: Callable[[Any], np.ndarray] | None = None, batch: bool = True, warm_up: bool = True,
+                 game: str = "paper"):
         import zenoh
 
         self._zenoh = zenoh
         self._json = zenoh.Encoding(C.JSON_ENCODING)
         self.session = session
-        self.batch = batch
+        self.game = game
+        self.batch = batch and game == "paper"  # (a rule game's shots are played one by one, with the event log)
         renderer = renderer if renderer is not None else default_renderer(table)
         ids = C.parse_table_ids(list(table_ids))
         self.tables: dict[str, _Table] = {}
         for i, t in enumerate(ids):
             core_seed = None if seed is None else seed + i
-            self.tables[t] = _Table(TableCore(t, table=table, layout=layout, max_shots=max_shots, seed=core_seed,
-                                              renderer=renderer))
+            if game != "paper":
+                core = RuleTableCore(t, game=game, table=table, max_shots=max_shots, seed=core_seed,
+                                     renderer=renderer)
+            else:
+                core = TableCore(t, table=table, layout=layout, max_shots=max_shots, seed=core_seed,
+                                 renderer=renderer)
+            self.tables[t] = _Table(core)
+        if warm_up and game != "paper":
+            scratch = RuleTableCore("warmup", game=game, table=table, seed=0, renderer=renderer)
+            scratch.play(C.RuleShotRequest(5.0, 90.0, cue=C.RulePlace(*scratch.frame.balls["cue"])))
+            warm_up = False
         if warm_up:
             self._warm_up(table, layout, max_shots, renderer)
         self.rounds = 0          # rounds that simulated at least one shot
@@ -336,6 +443,9 @@ class SimNode:
                 if kind == C.RESET:
                     req = C.decode_reset_request(payload)
                     self._finish(tab, kind, query, tab.core.reset(req, render=self._wants_image(tab)))
+                elif getattr(tab.core, "rules", False):
+                    req = tab.core.decode_shot(payload)
+                    shots.append((tab, query, req, None))
                 else:
                     req = C.decode_shot_request(payload)
                     strike = tab.core.prepare_shot(req)
@@ -353,6 +463,9 @@ class SimNode:
             for tab, query, req, _ in shots:
                 try:
                     frame = tab.core.play(req, render=self._wants_image(tab))
+                except ContractError as exc:
+                    self._reply_error(tab, C.SHOT, query, str(exc))
+                    continue
                 except Exception as exc:
                     log.error("table %s: shot failed:\n%s", tab.core.table_id, traceback.format_exc())
                     self._fail_shot(tab, query, exc)

@@ -22,7 +22,7 @@ from ...physics import POCKETED, BallParams, simulate_batch
 from ..planner import Planner, PlannerConfig
 from ..planner import geometry as geo
 
-__all__ = ["CandidateFeatures", "TOP_K", "N_FEATURES", "MAX_DPHI"]
+__all__ = ["CandidateFeatures", "TOP_K", "N_FEATURES", "MAX_DPHI", "scratch_features"]
 
 TOP_K = 24                     # candidates scored per table (the most promising by the geometric estimate)
 N_FEATURES = 24
@@ -113,25 +113,31 @@ class CandidateFeatures:
         return choice
 
     def _scratch(self, white, aim, phi, red) -> np.ndarray:
-        """Where the white heads after the contact, against the pockets: for the
-        stun line (the tangent, perpendicular to the red's direction) and the
-        follow line (the red's direction), the best alignment (cosine) with a
-        pocket ahead and that pocket's distance (in table lengths). The white's
-        risk of a pocket, which the ghost ball alone does not show."""
-        R = BallParams().R
-        e = np.stack([np.cos(aim), np.sin(aim)], axis=1)             # the red's direction
-        d = np.stack([np.cos(phi), np.sin(phi)], axis=1)             # the white's travel to the ghost ball
-        g = red - 2.0 * R * e                                        # the ghost ball
-        tan = d - np.sum(d * e, axis=1, keepdims=True) * e
-        norm = np.linalg.norm(tan, axis=1, keepdims=True)
-        tan = np.where(norm > 1e-9, tan / np.maximum(norm, 1e-12), e)
-        out = np.zeros((aim.shape[0], 4), dtype=np.float32)
-        for col, line in ((0, tan), (2, e)):
-            v = self.pockets[None, :, :] - g[:, None, :]              # (n, 6, 2)
-            dist = np.linalg.norm(v, axis=2)
-            cos = np.sum(v * line[:, None, :], axis=2) / np.maximum(dist, 1e-9)
-            k = np.argmax(cos, axis=1)
-            rows = np.arange(aim.shape[0])
-            out[:, col] = cos[rows, k]
-            out[:, col + 1] = dist[rows, k] / self.length
-        return out
+        return scratch_features(aim, phi, red, self.pockets, self.length)
+
+
+def scratch_features(aim, phi, red, pockets, length: float) -> np.ndarray:
+    """Where the white heads after the contact, against the pockets: for the
+    stun line (the tangent, perpendicular to the red's direction) and the
+    follow line (the red's direction), the best alignment (cosine) with a
+    pocket ahead and that pocket's distance (in table lengths ``length`` m).
+    The white's risk of a pocket, which the ghost ball alone does not show.
+    ``aim`` (n,) the object ball's direction, ``phi`` (n,) the white's travel
+    (rad), ``red`` (n, 2) the object balls (m), ``pockets`` (6, 2) m: (n, 4)."""
+    R = BallParams().R
+    e = np.stack([np.cos(aim), np.sin(aim)], axis=1)             # the red's direction
+    d = np.stack([np.cos(phi), np.sin(phi)], axis=1)             # the white's travel to the ghost ball
+    g = red - 2.0 * R * e                                        # the ghost ball
+    tan = d - np.sum(d * e, axis=1, keepdims=True) * e
+    norm = np.linalg.norm(tan, axis=1, keepdims=True)
+    tan = np.where(norm > 1e-9, tan / np.maximum(norm, 1e-12), e)
+    out = np.zeros((aim.shape[0], 4), dtype=np.float32)
+    for col, line in ((0, tan), (2, e)):
+        v = pockets[None, :, :] - g[:, None, :]                   # (n, 6, 2)
+        dist = np.linalg.norm(v, axis=2)
+        cos = np.sum(v * line[:, None, :], axis=2) / np.maximum(dist, 1e-9)
+        k = np.argmax(cos, axis=1)
+        rows = np.arange(aim.shape[0])
+        out[:, col] = cos[rows, k]
+        out[:, col + 1] = dist[rows, k] / length
+    return out

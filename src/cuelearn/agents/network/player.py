@@ -117,6 +117,11 @@ class NetworkPlayer(Player):
 
         return Learner.from_weights(arrays, info, where)
 
+    @classmethod
+    def info_settings(cls, info: dict, where: str) -> dict:
+        """Keyword arguments of the player that a kind keeps in its weights file's info (beside the config)."""
+        return {}
+
     def mean_shots(self, obs, balls) -> tuple[np.ndarray, np.ndarray]:
         """The network's own shots (power, angle in rad) for the batch, before exploration."""
         return decode_actions(self.learner.predict(obs), self.action)
@@ -156,7 +161,8 @@ class NetworkPlayer(Player):
             config = replace(config, table=table)
         learner = kind.learner_from_weights(arrays, info, where)
         try:
-            return kind(config, learner, confidence=float(conf), shots=shots, **kwargs)
+            return kind(config, learner, confidence=float(conf), shots=shots, **kind.info_settings(info, where),
+                        **kwargs)
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
 

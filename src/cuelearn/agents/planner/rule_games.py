@@ -135,8 +135,19 @@ class RuleGamePlanner:
 
     def _candidates(self, frame: RulesFrame, targets: set[str]):
         """Rows (cue x, cue y, V0, phi, called pocket index or -1): the ``pots``
-        easiest pots (from each place the cue ball may be played from), each
-        at every speed and angle correction."""
+        easiest pots (:meth:`pot_candidates`), each at every speed and angle correction."""
+        rows = []
+        for _, cue, phi, called, _, _ in self.pot_candidates(frame, targets)[:self.pots]:
+            for v in self.speeds:
+                for off in _OFFSETS_DEG:
+                    rows.append((cue[0], cue[1], v, phi + off, called))
+        return rows
+
+    def pot_candidates(self, frame: RulesFrame, targets: set[str]) -> list[tuple]:
+        """Every pot with clear paths from each place the cue ball may be played
+        from (where it lies, or with ball in hand straight behind each pot at 0.2
+        and 0.45 m), easiest first: (ease, cue (x, y) m, ghost-ball phi (deg),
+        called pocket index (the eight) or -1, target id, pocket index)."""
         R, table, balls = self.params.R, frame.table, frame.balls
         in_hand = frame.ball_in_hand is not None and not frame.is_break
         here = np.asarray(balls[CUE], dtype=np.float64)
@@ -159,14 +170,10 @@ class RuleGamePlanner:
                     if val[j, k] <= 0:
                         continue
                     aim = ghost[j, k] - cue
-                    pots.append((val[j, k], cue, math.degrees(math.atan2(aim[1], aim[0])), k if t == EIGHT else -1))
+                    pots.append((val[j, k], cue, math.degrees(math.atan2(aim[1], aim[0])), k if t == EIGHT else -1,
+                                 t, k))
         pots.sort(key=lambda p: -p[0])
-        rows = []
-        for _, cue, phi, called in pots[:self.pots]:
-            for v in self.speeds:
-                for off in _OFFSETS_DEG:
-                    rows.append((cue[0], cue[1], v, phi + off, called))
-        return rows
+        return pots
 
     def _safeties(self, frame: RulesFrame, targets: set[str]):
         R, balls = self.params.R, frame.balls
