@@ -118,3 +118,77 @@ def test_paper_ladder_arguments_are_unchanged_by_the_game_option(tmp_path, capsy
     assert "game" not in args and set(args) == {"format", "players", "frames_per_pair", "seed", "table",
                                                 "max_shots", "max_speed"}
     assert "points" in (out / "results.jsonl").read_text()
+
+
+# ---------------------------------------------------------------- train --game
+
+
+def test_train_taught_in_nine_ball_makes_a_run_the_loader_plays(tmp_path, capsys):
+    """A short run of the taught network in nine-ball: the run folder loads through the one loader,
+    plays nine-ball (evaluate --game nine-ball) and nothing else; it learned (Adam steps on its own
+    pots and the teacher's targets) and its weights moved from the initial ones."""
+    import numpy as np
+
+    from cuelearn.agents import load_player
+    from cuelearn.runs.checkpoint import read_weights
+
+    run = tmp_path / "taught-9"
+    assert main(["train", "--preset", "taught", "--game", "nine-ball", "--shots", "40", "--seed", "2", "--out",
+                 str(run), "--no-progress", "--json"]) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["game"] == "nine-ball" and meta["shots"] == 40 and meta["finished"]
+    assert meta["updates"] == meta["played_targets"] + meta["teacher_targets"] > 0
+    config = json.loads((run / "config.json").read_text())
+    assert config["game"] == "nine-ball" and config["player"]["network"]["kind"] == "rule-candidates"
+    player = load_player(str(run))
+    assert player.games == ("nine-ball",)
+    arrays, info = read_weights(run)
+    assert info["game"] == "nine-ball"
+    fresh = type(player).new_learner(player.config, seed=2)
+    assert not np.array_equal(arrays["model.p0"], fresh.params[0])  # it learned
+    assert main(["evaluate", str(run), "--game", "nine-ball", "--layouts", "rack", "--games", "2", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)["players"][0]
+    assert row["shots"] > 0 and 0 <= row["pot_rate"]["mean"] <= 1
+    for argv, message in ((["evaluate", str(run), "--games", "1"], "plays nine-ball, not paper"),
+                          (["evaluate", str(run), "--game", "eight-ball", "--games", "1"],
+                           "plays nine-ball, not eight-ball"),
+                          (["train", "--game", "nine-ball", "--resume", "--out", str(run)], "is not resumed"),
+                          (["train", "--game", "nine-ball", "--preset", "paper", "--out", str(tmp_path / "p")],
+                           "use --preset taught"),
+                          (["train", "--network", "rule-candidates", "--out", str(tmp_path / "q")], "give --game")):
+        assert main(argv) == 2
+        err = _err(capsys)
+        assert message in err and len(err.splitlines()) == 1, err
+
+
+def test_the_rule_taught_network_learns_the_teachers_pot_after_a_miss():
+    """A shot that pots nothing takes the teacher's target: the candidate the planner (rank 0)
+    would play, with its correction and power."""
+    import math
+
+    import numpy as np
+
+    from cuelearn.agents.network import NetworkPlayer
+    from cuelearn.agents.network.candidates import MAX_DPHI
+    from cuelearn.experiments.train import TrainConfig
+    from cuelearn.game.rules_frame import RulesFrame
+
+    c = TrainConfig.preset("taught")
+    from dataclasses import replace
+
+    cfg = replace(c.player, network=replace(c.player.network, kind="rule-candidates"))
+    player = NetworkPlayer.create(cfg, seed=0, game="nine-ball")
+    frame = RulesFrame.at("nine-ball", "pool-7ft", {"cue": (0.5, 0.5), "1": (0.3, 1.2), "5": (0.8, 0.9),
+                                                    "9": (0.6, 1.6)}, {"break": False})
+    kw = player.rule_shot(frame, np.random.default_rng(0))
+    assert player.last_rule is not None
+    upd = player.learn_shot(frame, kw, made=False)
+    assert upd.source == "expert" and player.teacher_targets == 1
+    row = player.teacher.plan(frame, None)
+    j, corr, power = player._t[0]
+    _, place, phi0, *_ = player.last_rule[2][int(j)]
+    assert np.allclose(place, row[:2]) and abs(math.radians(row[3] - phi0) - corr) < 1e-6 <= MAX_DPHI
+    assert power == np.float32(row[2] / player.max_speed)
+    # a made pot is its own target
+    upd = player.learn_shot(frame, kw, made=True)
+    assert upd.source == "played" and player.played_targets == 1
