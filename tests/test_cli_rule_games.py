@@ -41,8 +41,9 @@ def test_evaluate_in_eight_ball_keeps_the_metric_keys_and_adds_fouls(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["evaluate", "random", "--game", "nine-ball", "--layouts", "random"], "evaluated from the rack"),
-    (["evaluate", "taught", "--game", "nine-ball"], "plays paper, not nine-ball"),
-    (["match", "random", "taught", "--game", "eight-ball", "--frames", "1"], "plays paper, not eight-ball"),
+    (["evaluate", "expert", "--game", "nine-ball"], "plays paper, not nine-ball"),
+    (["evaluate", "taught", "--game", "eight-ball"], "plays paper, nine-ball, not eight-ball"),
+    (["match", "random", "taught", "--game", "eight-ball", "--frames", "1"], "plays paper, nine-ball, not eight-ball"),
     (["match", "random", "random", "--game", "eight-ball", "--ray", "127.0.0.1:1"], "--ray plays the paper's game"),
     (["ladder", "random", "expert:rank=1", "--game", "nine-ball", "--out", "/nonexistent/x"],
      "plays paper, not nine-ball"),
@@ -192,3 +193,15 @@ def test_the_rule_taught_network_learns_the_teachers_pot_after_a_miss():
     # a made pot is its own target
     upd = player.learn_shot(frame, kw, made=True)
     assert upd.source == "played" and player.played_targets == 1
+
+
+def test_the_shipped_taught_player_plays_nine_ball_with_its_own_network(capsys):
+    """``taught`` loads the paper's network and, for nine-ball, the shipped nine-ball network
+    (data/taught/nine-ball.safetensors, docs/rule-games.md)."""
+    from cuelearn.agents import load_player
+
+    p = load_player("taught")
+    assert p.games == ("paper", "nine-ball")
+    assert main(["evaluate", "taught", "--game", "nine-ball", "--games", "1", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)["players"][0]
+    assert row["shots"] > 0 and row["pot_rate"]["mean"] > 0

@@ -107,10 +107,15 @@ SHIPPED = Path(__file__).resolve().parents[1] / "data"  # players that come with
 def _shipped_network(name: str):
     """A builder for a network shipped in the package (``data/NAME``), with the network spec keys."""
     def build(cfg: "NetworkSpec", *, table: str | None = None, **_) -> Player:
+        from ..game.rules_frame import RULE_GAMES
         from .network import NetworkPlayer
 
         try:
-            return NetworkPlayer.from_weights(SHIPPED / name, table=table, rank=cfg.rank, greedy=cfg.greedy)
+            player = NetworkPlayer.from_weights(SHIPPED / name, table=table, rank=cfg.rank, greedy=cfg.greedy)
+            # the rule games it was also trained in: SHIPPED/<name>/<game>.safetensors (docs/rule-games.md)
+            rule = {g: SHIPPED / name / f"{g}.safetensors" for g in RULE_GAMES
+                    if (SHIPPED / name / f"{g}.safetensors").is_file()}
+            return player.with_rule_games(rule) if rule and hasattr(player, "with_rule_games") else player
         except ValueError as exc:
             raise SpecError(f"the shipped {name} player cannot be loaded ({exc})") from None
     return build

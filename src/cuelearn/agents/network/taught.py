@@ -125,6 +125,26 @@ class TaughtPlayer(NetworkPlayer, kind="candidates"):
                 pw[i], angle[i] = ex.action(balls[i], "angle") * (1.0, 2 * math.pi)
         return pw, angle
 
+    def with_rule_games(self, weights: dict) -> "TaughtPlayer":
+        """Play the rule games too, each with its own network (``rule_taught.RuleTaughtPlayer``):
+        ``weights`` maps a game to its weights file (the shipped ``taught`` has nine-ball's)."""
+        self._rule_weights = dict(weights)
+        self._rule_players: dict = {}
+        self.games = ("paper", *self._rule_weights)
+        return self
+
+    def rule_shot(self, frame, rng) -> dict:
+        """A shot of a rule game this player has a network for (``with_rule_games``), at its rank."""
+        weights = getattr(self, "_rule_weights", {})
+        if frame.game not in weights:
+            return super().rule_shot(frame, rng)
+        if frame.game not in self._rule_players:
+            from .rule_taught import RuleTaughtPlayer
+
+            self._rule_players[frame.game] = RuleTaughtPlayer.from_weights(weights[frame.game], rank=self.rank,
+                                                                           name=self.name)
+        return self._rule_players[frame.game].rule_shot(frame, rng)
+
     def lookahead_spread(self) -> float:
         """rad: the cue angle's execution noise at the player's rank (at least half a rank unit), which the
         lookahead plays either side of each candidate."""
