@@ -143,6 +143,7 @@ def own_side(frame: RulesFrame) -> None:
         ctx["groups"] = {"shooter": "stripes" if ctx["groups"]["shooter"] == "solids" else "solids"}
     frame.context = ctx
     frame.shooter = 1 - frame.shooter
+    frame.options = []  # (after a push out: the pusher is back at the table, no choice is left open)
 
 
 class RulesEnv(gym.Env):

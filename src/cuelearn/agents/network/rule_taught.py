@@ -40,8 +40,7 @@ from ..interface import Update
 from ..noise import ExecutionNoise
 from .candidates import MAX_DPHI, N_FEATURES, TOP_K, scratch_features
 from .player import NetworkPlayer
-from .scorer import CandidateNet, CandidateNetConfig
-from .taught import one_blas_thread
+from .scorer import CandidateNet, CandidateNetConfig, one_blas_thread
 
 __all__ = ["RuleTaughtPlayer", "RuleCandidates"]
 

@@ -6,6 +6,7 @@ table alone, so a game plays the same in any batch."""
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,7 +15,23 @@ from ...configs import ConfigError, from_dict, to_dict
 from ..config import NetworkSection
 from .candidates import MAX_DPHI, N_FEATURES
 
-__all__ = ["CandidateNet", "CandidateNetConfig"]
+__all__ = ["CandidateNet", "CandidateNetConfig", "one_blas_thread"]
+
+_CONTROLLER = None
+
+
+@contextmanager
+def one_blas_thread():
+    """BLAS limited to one thread inside the block, restored after it: the scorer's products are
+    small, so BLAS threads cost more than they bring and fight the simulator's for the cores
+    (``taught``'s module docstring)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    with _CONTROLLER.limit(limits=1, user_api="blas"):
+        yield
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,6 @@ network kind is ``candidates`` (it registers itself under that kind).
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 
 import numpy as np
 
@@ -47,23 +46,10 @@ from ..noise import ExecutionNoise
 from .candidates import CandidateFeatures
 from .learning import CandidateReinforcement
 from .player import NetworkPlayer
-from .scorer import CandidateNet, CandidateNetConfig
+from .scorer import CandidateNet, CandidateNetConfig, one_blas_thread
 
 __all__ = ["TaughtPlayer", "one_blas_thread"]
 
-_CONTROLLER = None
-
-
-@contextmanager
-def one_blas_thread():
-    """BLAS limited to one thread inside the block, restored after it (module docstring)."""
-    global _CONTROLLER
-    if _CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER = ThreadpoolController()
-    with _CONTROLLER.limit(limits=1, user_api="blas"):
-        yield
 
 
 class TaughtPlayer(NetworkPlayer, kind="candidates"):
