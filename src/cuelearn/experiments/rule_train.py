@@ -45,12 +45,12 @@ def train_rule_game(config: TrainConfig, game: str, out: str | os.PathLike, *, p
     """Train the taught network in ``game`` into the run folder ``out`` (module
     docstring); returns the metadata. ValueError (one sentence): an unknown
     game, or a folder that already holds a run."""
-    from ..agents.network import NetworkPlayer
-
     if game not in RULE_GAMES:
         raise ValueError(f"game must be one of {', '.join(RULE_GAMES)}, got {game!r:.60}")
     config = replace(config, player=replace(config.player, network=replace(config.player.network, kind=RULE_NETWORK)))
     folder = RunFolder(out)
+    if folder.holds_run():  # (a rule-game run is not resumed: RunFolder's own message offers --resume)
+        raise ValueError(f"{folder.path} already holds a run; choose another folder")
     folder.create({"game": game, **config.to_dict()})
     try:
         return _train(config, game, folder, progress)
