@@ -36,7 +36,6 @@ network kind is ``candidates`` (it registers itself under that kind).
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 
 import numpy as np
 
@@ -47,23 +46,10 @@ from ..noise import ExecutionNoise
 from .candidates import CandidateFeatures
 from .learning import CandidateReinforcement
 from .player import NetworkPlayer
-from .scorer import CandidateNet, CandidateNetConfig
+from .scorer import CandidateNet, CandidateNetConfig, one_blas_thread
 
 __all__ = ["TaughtPlayer", "one_blas_thread"]
 
-_CONTROLLER = None
-
-
-@contextmanager
-def one_blas_thread():
-    """BLAS limited to one thread inside the block, restored after it (module docstring)."""
-    global _CONTROLLER
-    if _CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER = ThreadpoolController()
-    with _CONTROLLER.limit(limits=1, user_api="blas"):
-        yield
 
 
 class TaughtPlayer(NetworkPlayer, kind="candidates"):
@@ -124,6 +110,26 @@ class TaughtPlayer(NetworkPlayer, kind="candidates"):
             for i in np.flatnonzero(none):
                 pw[i], angle[i] = ex.action(balls[i], "angle") * (1.0, 2 * math.pi)
         return pw, angle
+
+    def with_rule_games(self, weights: dict) -> "TaughtPlayer":
+        """Play the rule games too, each with its own network (``rule_taught.RuleTaughtPlayer``):
+        ``weights`` maps a game to its weights file (the shipped ``taught`` has nine-ball's)."""
+        self._rule_weights = dict(weights)
+        self._rule_players: dict = {}
+        self.games = ("paper", *self._rule_weights)
+        return self
+
+    def rule_shot(self, frame, rng) -> dict:
+        """A shot of a rule game this player has a network for (``with_rule_games``), at its rank."""
+        weights = getattr(self, "_rule_weights", {})
+        if frame.game not in weights:
+            return super().rule_shot(frame, rng)
+        if frame.game not in self._rule_players:
+            from .rule_taught import RuleTaughtPlayer
+
+            self._rule_players[frame.game] = RuleTaughtPlayer.from_weights(weights[frame.game], rank=self.rank,
+                                                                           name=self.name)
+        return self._rule_players[frame.game].rule_shot(frame, rng)
 
     def lookahead_spread(self) -> float:
         """rad: the cue angle's execution noise at the player's rank (at least half a rank unit), which the
