@@ -176,10 +176,14 @@ def test_the_incoming_player_chooses_after_a_push_out_and_the_record_keeps_it():
             PushesAndHandsBack.asked += 1
             return "pass_back"
 
-    frame = RulesFrame("nine-ball")
-    play_frame(frame, (PushesAndHandsBack(), PushesAndHandsBack()), 0, seed=2, max_shots=3)
-    s = frame.shots
-    assert not s[0].ruling.fouls  # a legal break: the next shot may be a push out
+    for seed in range(2, 40):  # the first frame whose break is legal: the next shot may be a push out
+        PushesAndHandsBack.asked = 0
+        frame = RulesFrame("nine-ball")
+        play_frame(frame, (PushesAndHandsBack(), PushesAndHandsBack()), 0, seed=seed, max_shots=3)
+        s = frame.shots
+        if not s[0].ruling.fouls and not s[0].potted:
+            break
+    assert not s[0].ruling.fouls
     assert s[1].push_out and not s[1].ruling.fouls and PushesAndHandsBack.asked == 1
     assert s[2].shooter == s[1].shooter  # handed back: the pusher shoots again
     rec = frame.record()
