@@ -12,7 +12,9 @@ give the frame back shot for shot (the physics is deterministic).
 Where the rules give the incoming player a choice (a pass back after a push
 out, WPA 2.4; the options after an illegal eight-ball break, WPA 3.3), the
 frame takes the ruling's first option (``Ruling.options[0]``: play on), as
-the referee does; docs/game.md says so.
+the referee does, unless the incoming player answers a push out with
+:meth:`RulesFrame.pass_back` (the pusher shoots again); the record keeps
+that answer on the push out's shot (``"reply"``).
 """
 
 from __future__ import annotations
@@ -128,6 +130,8 @@ class RulesFrame:
         self.outcome: str | None = None
         self.winner: int | None = None
         self.shots: list[FrameShot] = []
+        self.replies: dict[int, str] = {}  # shot index -> the incoming player's answer to that push out
+        self.last_result = None
 
     @property
     def over(self) -> bool:
@@ -144,6 +148,34 @@ class RulesFrame:
 
     def may_push_out(self) -> bool:
         return bool(self.context and self.context.get("push_out_allowed"))
+
+    def may_pass_back(self) -> bool:
+        """Nine-ball: the last shot was a legal push out not yet answered, so the
+        player now at the table may hand it back to the pusher (WPA 2.4)."""
+        if not self.shots or self.over or self.game != "nine-ball":
+            return False
+        last = self.shots[-1]
+        return last.push_out and "pass_back" in last.ruling.options and (len(self.shots) - 1) not in self.replies
+
+    def answer(self, option: str) -> None:
+        """The incoming player's answer to a push out (WPA 2.4): ``"play"`` (they shoot,
+        as the frame does anyway) or ``"pass_back"`` (the pusher shoots again from where
+        the balls lie); ValueError when the last shot is no unanswered push out."""
+        if option not in ("play", "pass_back"):
+            raise ValueError(f"a push out is answered with play or pass_back, got {option!r:.40}")
+        if not self.may_pass_back():
+            raise ValueError("only a push out may be answered, by the player it was pushed to (WPA 2.4)")
+        if option == "pass_back":
+            ctx = dict(self.context)
+            f = ctx["fouls_in_a_row"]
+            ctx["fouls_in_a_row"] = {"shooter": f["opponent"], "opponent": f["shooter"]}
+            self.context = ctx
+            self.shooter = 1 - self.shooter
+        self.replies[len(self.shots) - 1] = option
+
+    def pass_back(self) -> None:
+        """``answer("pass_back")``: the pusher shoots again."""
+        self.answer("pass_back")
 
     def on_the_eight(self) -> bool:
         """Eight-ball: the shooter's group is cleared, so the eight is its ball and must be called."""
@@ -206,6 +238,7 @@ class RulesFrame:
                          None if cue is None else balls[CUE], bool(push_out), called, ruling, facts.potted_ids,
                          facts.first_hit)
         self.shots.append(shot)
+        self.last_result = result  # the shot's ShotResult, its event log included (a viewer draws it)
         self._advance(ruling)
         return shot
 
@@ -227,8 +260,10 @@ class RulesFrame:
 
     def record(self) -> dict:
         """The frame as JSON: game, table, seed and every shot as played."""
-        return {"game": self.game, "table": self.table.name, "seed": self.seed,
-                "shots": [s.to_json() for s in self.shots]}
+        shots = [s.to_json() for s in self.shots]
+        for k, reply in self.replies.items():
+            shots[k]["reply"] = reply
+        return {"game": self.game, "table": self.table.name, "seed": self.seed, "shots": shots}
 
     @classmethod
     def replay(cls, record: dict, params: BallParams = BallParams(), models: Models = Models()) -> "RulesFrame":
@@ -239,4 +274,6 @@ class RulesFrame:
             cue = None if s["cue"] is None else (s["cue"]["x"], s["cue"]["y"])
             frame.play(st["V0"], st["phi"], st["theta"], st["a"], st["b"], cue=cue, push_out=s["push_out"],
                        called=s["called"])
+            if s.get("reply") is not None:
+                frame.answer(s["reply"])
         return frame

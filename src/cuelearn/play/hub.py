@@ -42,7 +42,8 @@ from .learner import LearnerStore
 from .opponents import AdaptiveOpponent, AdaptiveStore, LearnerOpponent, PlayerOpponent, check_client_spec, \
     offered_opponents
 from .protocol import ASSISTS, FRAME_RATE, GAMES, PROTOCOL_VERSION, ProtocolError, parse_record
-from .session import AI, HUMAN, GameSession, replay_record
+from .protocol import HUMAN_ERROR_LEVELS, REPLIES
+from .session import AI, HUMAN, GameSession, replay_record, session_class
 
 __all__ = ["Hub", "IMAGE_WIDTH"]
 
@@ -115,21 +116,26 @@ class Hub:
             raise ProtocolError(str(exc)) from None
 
     def new_game(self, spec: str, *, seed=None, player: str = "guest", breaker: int = HUMAN,
-                 game: str = GAMES[0], assist: str = ASSISTS[0]) -> GameSession:
-        """A new game against ``spec`` (run it on the game thread: it may load a
-        player). The name's frame in progress, if any (in this tab or another,
-        live or saved), is abandoned: recorded so in ``frames.jsonl``."""
+                 game: str = GAMES[0], assist: str = ASSISTS[0], human_error: float | None = None) -> GameSession:
+        """A new game of ``game`` against ``spec`` (run it on the game thread: it may load a
+        player; ProtocolError when that opponent does not play the game). The name's frame
+        in progress, if any (in this tab or another, live or saved), is abandoned: recorded
+        so in ``frames.jsonl``."""
         opponent = self.make_opponent(spec, player)
+        if game not in opponent.games:
+            raise ProtocolError(f"{spec} does not play {game} (it plays {', '.join(opponent.games)}); "
+                                "choose an opponent that does")
         self.abandon(player)
-        session = self._session(opponent, seed, player, breaker, game, assist)
+        session = self._session(opponent, seed, player, breaker, game, assist, human_error)
         self._save(session)
         return session
 
-    def _session(self, opponent, seed, player, breaker, game, assist) -> GameSession:
+    def _session(self, opponent, seed, player, breaker, game, assist, human_error=None) -> GameSession:
         gid = f"g{next(self._game_ids)}"
-        session = GameSession(gid, opponent, seed=seed, breaker=breaker, player=player,
-                              frame_id=next(self._frame_ids), table=self.table_name, max_shots=self.max_shots,
-                              on_end=self._frame_over, game=game, assist=assist, on_shot=self._save)
+        session = session_class(game)(gid, opponent, seed=seed, breaker=breaker, player=player,
+                                      frame_id=next(self._frame_ids), table=self.table_name,
+                                      max_shots=self.max_shots, on_end=self._frame_over, game=game, assist=assist,
+                                      on_shot=self._save, human_error=human_error)
         self.games[gid] = session
         old = self.by_player.get(player)
         if old is not None and old is not session:
@@ -149,8 +155,8 @@ class Hub:
             return
         if session.closed:
             return
-        atomic_write_json(path, {"record": session.record_of_shots(), "breaker_side": session.frame.breaker,
-                                 "rng": session.rng.bit_generator.state, "started": session.started})
+        atomic_write_json(path, {"record": session.record_of_shots(), "breaker_side": session.breaker_side,
+                                 **session.saved_state(), "started": session.started})
 
     def saved(self, player: str) -> dict | None:
         """The name's saved frame in progress (None: none, or one that cannot be read)."""
@@ -172,9 +178,9 @@ class Hub:
             rec = parse_record(saved["record"])
             opponent = self.make_opponent(rec["opponent"], player)
             session = self._session(opponent, rec["seed"], player, HUMAN if rec["breaker"] == "human" else AI,
-                                    rec["game"], rec["assist"])
+                                    rec["game"], rec["assist"], rec["human_error"])
             session.replay_shots(rec["shots"])
-            session.rng.bit_generator.state = saved["rng"]
+            session.restore_state(saved)
             session.started = float(saved.get("started", session.started))
         except (ProtocolError, KeyError, TypeError, ValueError):
             self._frame_file(player).unlink(missing_ok=True)  # a frame this server cannot rebuild
@@ -188,7 +194,7 @@ class Hub:
         if live is not None and not live.finished:
             live.closed = True
             rec = live.record_of_shots()
-            points = {"human": live.frame.points[HUMAN], "ai": live.frame.points[AI]}
+            points = live.points()
         elif saved is not None:
             rec, points = saved.get("record", {}), None
         else:
@@ -230,11 +236,13 @@ class Hub:
             t = self.table
             self._hello = {
                 "type": "hello", "protocol": PROTOCOL_VERSION, "games": list(GAMES), "assists": list(ASSISTS),
+                "human_error_levels": list(HUMAN_ERROR_LEVELS), "replies": list(REPLIES),
                 "limits": {"tip_offset": TIP_OFFSET_LIMIT, "theta": THETA_LIMIT}, "fps": FRAME_RATE, "max_shots": self.max_shots,
                 "sides": {"human": HUMAN, "ai": AI},
                 "opponents": self.opponents,
                 "table": {"name": t.name, "width": t.width, "length": t.length, "ball_radius": BallParams().R,
                           "pockets": [[float(cx), float(cy), float(r)] for cx, cy, r, _ in t.pockets],
+                          "pocket_ids": list(t.pocket_ids),
                           "image": "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii"),
                           "image_width": view.width, "image_height": view.height, "scale": view.scale,
                           "u0": view.u0, "v0": view.v0,

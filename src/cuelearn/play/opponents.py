@@ -52,26 +52,29 @@ CANDIDATES: tuple[tuple[str, str], ...] = (
     ("random", "Random"),
 )
 SPECIAL = ("adaptive", "learner")
+SPECIAL_GAMES = ("paper",)  # what the adaptive opponent's ladder and the learner play
 
 
-def offered_opponents(extra=(), learner: bool = True, table: str = "pool-7ft") -> list[dict[str, str]]:
+def offered_opponents(extra=(), learner: bool = True, table: str = "pool-7ft") -> list[dict]:
     """The chooser's list: ``CANDIDATES`` whose spec loads for ``table`` (and
-    ``learner`` when there is one), then ``extra`` specs (each must load: SpecError)."""
+    ``learner`` when there is one), then ``extra`` specs (each must load: SpecError);
+    each with the ``games`` it plays (its player's ``Player.games``; the adaptive
+    opponent and the learner play the paper's game)."""
     out = []
     for spec, label in CANDIDATES:
         if spec == "learner" and not learner:
             continue
+        games = list(SPECIAL_GAMES)
         if spec not in SPECIAL:
             try:
-                load_player(spec, table=table)
+                games = list(load_player(spec, table=table).games)
             except SpecError:
                 continue
-        out.append({"spec": spec, "label": label})
+        out.append({"spec": spec, "label": label, "games": games})
     for spec in extra:
         if spec in SPECIAL or any(o["spec"] == spec for o in out):
             continue
-        load_player(spec, table=table)
-        out.append({"spec": spec, "label": spec})
+        out.append({"spec": spec, "label": spec, "games": list(load_player(spec, table=table).games)})
     return out
 
 
@@ -79,6 +82,7 @@ class Opponent:
     """The AI side of one frame (module docstring)."""
 
     spec = "opponent"
+    games: tuple[str, ...] = SPECIAL_GAMES  # the games its players play (``Player.games``)
 
     def begin(self, frame_id: int) -> Player:
         raise NotImplementedError
@@ -106,6 +110,7 @@ class PlayerOpponent(Opponent):
     def __init__(self, spec: str, player: Player) -> None:
         self.spec = spec
         self.player = player
+        self.games = tuple(player.games)
 
     def begin(self, frame_id: int) -> Player:
         self.player.reset([0])

@@ -5,37 +5,42 @@ Every message is one JSON object in one text frame, with a ``type``.
 
 Client -> server:
 
-* ``{"type": "new_game", "opponent": SPEC, "seed": INT, "player": NAME}``:
-  ``opponent`` one of ``GET /api/opponents`` (or a builtin player at
-  another rank, such as ``expert:rank=7``: ``opponents.CLIENT_KEYS``);
-  ``seed`` (optional) an integer in [0, 2^63) that seeds the AI's shot
-  noise; ``player`` (optional, default ``guest``) the human's name, 1-32
-  letters, digits, spaces or ``_.-``, which keys the adaptive opponent's
-  rating.
-* ``{"type": "shot", "power": P, "angle": A, "a": A, "b": B, "theta": T}``
-  (``a``, ``b``, ``theta`` optional, :func:`shot_fields`): ``power`` a number in
-  [0, 1] (cue speed ``power * max_speed``), ``angle`` in radians,
-  counter-clockwise from +x of the physics frame, the direction the white
-  is sent: a finite number with ``|A| <= MAX_ANGLE`` (2 pi: the physics'
-  one range for a strike direction, ``physics.engine.PHI_MAX`` = 360
-  degrees, docs/physics.md "Input ranges"); only on the human's turn.
+* ``{"type": "new_game", "opponent": SPEC, "seed": INT, "player": NAME, "game": G, "assist": A,
+  "human_error": DEG}``: ``opponent`` one of ``GET /api/opponents`` (or a builtin player at
+  another rank, such as ``expert:rank=7``: ``opponents.CLIENT_KEYS``) that plays ``game``
+  (``GAMES``: ``paper``, ``nine-ball``, ``eight-ball``; default ``paper``); ``seed`` (optional)
+  an integer in [0, 2^63) that seeds the AI's shot noise, the rack of a rule game and the
+  person's execution error; ``player`` (optional, default ``guest``) the human's name, 1-32
+  letters, digits, spaces or ``_.-``, which keys the adaptive opponent's rating; ``assist`` the
+  aiming line (``ASSISTS``); ``human_error`` (optional, default none) the person's execution
+  error, ``agents.human_error.HumanError.from_skill``'s aim spread in degrees.
+* ``{"type": "shot", "power": P, "angle": A, "a": A, "b": B, "theta": T, "cue": {"x", "y"},
+  "push_out": BOOL, "called": {"ball", "pocket"}}`` (all but ``power`` and ``angle`` optional,
+  :func:`shot_fields`): ``power`` a number in [0, 1] (cue speed ``power * max_speed``),
+  ``angle`` in radians, counter-clockwise from +x of the physics frame, the direction the white
+  is sent: a finite number with ``|A| <= MAX_ANGLE`` (2 pi: the physics' one range for a strike
+  direction, ``physics.engine.PHI_MAX`` = 360 degrees, docs/physics.md "Input ranges"); only on
+  the human's turn. ``cue`` (metres) where the cue ball is put with ball in hand, ``push_out``
+  (nine-ball), ``called`` (eight-ball): the rules of the game in play check them.
+* ``{"type": "choice", "option": "play" | "pass_back"}``: the answer to the AI's push out.
 * ``{"type": "resume", "player": NAME}``: the name's frame in progress, if any.
 * ``{"type": "replay", "record": RECORD}``: re-simulate a frame's record
   (:func:`parse_record`).
 
 Server -> client: ``hello`` (once, on connecting: the table and how to draw
-it), ``state``, ``shot`` and ``error`` (``{"type": "error", "error":
-SENTENCE}``; nothing else changes). :func:`parse` raises
+it), ``state``, ``shot``, ``choice`` (who answered a push out, how) and ``error``
+(``{"type": "error", "error": SENTENCE}``; nothing else changes). :func:`parse` raises
 :class:`ProtocolError` with that sentence for anything malformed: not
 JSON, not an object, a key twice in one object (``physics.io.unique_keys``,
 the rule of every JSON surface), an unknown type or field, a missing field,
 a value of the wrong type, NaN or infinite or out of range, a message over
 ``MAX_MESSAGE_BYTES``.
 
-The messages are pydantic models (``NewGame``, ``Shot``, ``Resume``,
-``Replay``; strict types, no
-extra fields), and pydantic's first error is said as one sentence
-(``_sentence``).
+The messages are pydantic models (``NewGame``, ``Shot``, ``Choice``, ``Resume``,
+``Replay``; strict types, no extra fields), and pydantic's first error is said as one
+sentence (``_sentence``). Version 3 (``PROTOCOL_VERSION``) added the rule games, ball in
+hand, the push out, the called pocket and the person's error; every version-2 message
+means what it meant, and records of version 2 still replay (``RECORD_VERSIONS``).
 """
 
 from __future__ import annotations
@@ -48,17 +53,24 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator, model_validator
 
+from ..agents.human_error import HumanError
 from ..game import BALL_IDS
+from ..game.rules import FOULS, GAMES, OPTIONS
 from ..physics import POCKETED
 from ..physics.engine import PHI_MAX, THETA_LIMIT, TIP_OFFSET_LIMIT
 from ..physics.io import DuplicateKeyError, unique_keys
 
-__all__ = ["PROTOCOL_VERSION", "GAMES", "ASSISTS", "MAX_RECORD_SHOTS", "ProtocolError", "MAX_MESSAGE_BYTES",
-           "MAX_SEED", "MAX_ANGLE", "DEFAULT_PLAYER", "FRAME_RATE", "NewGame", "Shot", "Resume", "Replay", "parse",
+__all__ = ["PROTOCOL_VERSION", "RECORD_VERSIONS", "GAMES", "FOULS", "REPLIES", "HUMAN_ERROR_LEVELS", "ASSISTS", "MAX_RECORD_SHOTS", "ProtocolError", "MAX_MESSAGE_BYTES",
+           "MAX_SEED", "MAX_ANGLE", "DEFAULT_PLAYER", "FRAME_RATE", "NewGame", "Shot", "Choice", "Resume", "Replay", "parse",
            "shot_fields", "parse_record", "balls_json", "error", "dumps"]
 
-PROTOCOL_VERSION = 2  # in hello and in every record; 2: spin and elevation, resume, replay, assist
-GAMES = ("paper",)  # new_game's "game" (nine-ball and eight-ball come with their rules)
+# in hello and in every record; 2: spin and elevation, resume, replay, assist; 3: the rule games (ball in
+# hand, push out, called pocket, fouls) and the person's execution error
+PROTOCOL_VERSION = 3
+RECORD_VERSIONS = (2, 3)  # the records a replay or a resume reads (a version-2 record is a paper frame)
+# new_game's "game" is one of GAMES (game.rules: paper, nine-ball, eight-ball); a shot's "fouls" are FOULS
+REPLIES = tuple(o for o in OPTIONS if o in ("play", "pass_back"))  # the answers to a push out (WPA 2.4)
+HUMAN_ERROR_LEVELS = (0.25, 0.5, 1.0, 2.0)  # the page's offer, degrees of aim spread (HumanError.from_skill)
 ASSISTS = ("full", "first", "off")  # the aiming line: the white's path after contact, the first ball only, none
 MAX_RECORD_SHOTS = 1000  # shots a replayed record may hold
 
@@ -86,6 +98,21 @@ def _check_name(v: str) -> str:
     return v.strip()
 
 
+def check_human_error(v):
+    """``v`` when it is a level ``HumanError.from_skill`` takes (the aim spread, degrees) or None (off);
+    ValueError (one sentence) otherwise."""
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError("human_error must be a number of degrees or null (off)")
+    try:
+        HumanError.from_skill(float(v))
+    except ValueError:
+        raise ValueError(f"human_error must be the aim spread in degrees, a number in [0, 20], "
+                         f"or null (off), got {v:g}") from None
+    return float(v)
+
+
 class NewGame(_Message):
     """``{"type": "new_game", "opponent": SPEC, "seed": INT, "player": NAME, "game": G, "assist": A}``
     (module docstring)."""
@@ -96,6 +123,12 @@ class NewGame(_Message):
     player: str = DEFAULT_PLAYER
     game: str = GAMES[0]
     assist: str = ASSISTS[0]
+    human_error: Annotated[float, Field(allow_inf_nan=False)] | None = None
+
+    @field_validator("human_error")
+    @classmethod
+    def _human_error(cls, v):
+        return check_human_error(v)
 
     @field_validator("game")
     @classmethod
@@ -124,6 +157,20 @@ class NewGame(_Message):
         return _check_name(v)
 
 
+class Cue(_Message):
+    """Where the cue ball is put with ball in hand: ``{"x": X, "y": Y}``, metres in the physics frame."""
+
+    x: Annotated[float, Field(allow_inf_nan=False)]
+    y: Annotated[float, Field(allow_inf_nan=False)]
+
+
+class Called(_Message):
+    """An eight-ball call: the object ball (``"1"``..``"15"``) and the pocket (a pocket id of the table)."""
+
+    ball: Annotated[str, Field(max_length=2)]
+    pocket: Annotated[str, Field(max_length=8)]
+
+
 class Shot(_Message):
     """``{"type": "shot", "power": P, "angle": A, "a": A, "b": B, "theta": T}`` (module docstring):
     ``a`` (side) and ``b`` (follow +, draw -) tip offsets in ball radii with ``a^2 + b^2 <
@@ -136,6 +183,9 @@ class Shot(_Message):
     a: Annotated[float, Field(allow_inf_nan=False)] = 0.0
     b: Annotated[float, Field(allow_inf_nan=False)] = 0.0
     theta: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+    cue: Cue | None = None
+    push_out: bool = False
+    called: Called | None = None
 
     @model_validator(mode="after")
     def _spin(self):
@@ -146,6 +196,20 @@ class Shot(_Message):
             raise ValueError(f"theta (the cue's elevation) must lie in [0, {THETA_LIMIT:g}) degrees, "
                              f"got {self.theta:g}")
         return self
+
+
+class Choice(_Message):
+    """``{"type": "choice", "option": "play" | "pass_back"}``: the human's answer to the AI's push out."""
+
+    type: Literal["choice"]
+    option: str
+
+    @field_validator("option")
+    @classmethod
+    def _option(cls, v: str) -> str:
+        if v not in REPLIES:
+            raise ValueError(f"option must be one of {', '.join(REPLIES)}, got {_shown(v)}")
+        return v
 
 
 class Resume(_Message):
@@ -172,34 +236,39 @@ class Replay(_Message):
         return parse_record(v)
 
 
-_MESSAGES = {"new_game": NewGame, "shot": Shot, "resume": Resume, "replay": Replay}
-_ADAPTER = TypeAdapter(Annotated[Union[NewGame, Shot, Resume, Replay], Field(discriminator="type")])
-_SHOT_KEYS = ("power", "angle", "a", "b", "theta")
+_MESSAGES = {"new_game": NewGame, "shot": Shot, "choice": Choice, "resume": Resume, "replay": Replay}
+_ADAPTER = TypeAdapter(Annotated[Union[NewGame, Shot, Choice, Resume, Replay], Field(discriminator="type")])
+_STRIKE_KEYS = ("power", "angle", "a", "b", "theta")
+_SHOT_KEYS = _STRIKE_KEYS + ("cue", "push_out", "called")
+_RECORD_SHOT_KEYS = ("by",) + _SHOT_KEYS + ("reply", "aimed")  # reply: the answer to a push out
 
 
-def shot_fields(msg: dict) -> dict[str, float]:
-    """A shot's checked ``power``, ``angle``, ``a``, ``b``, ``theta`` (``Shot``'s rules) from a dict
-    holding those keys (a message's or a record's shot)."""
-    body = {"type": "shot", **{k: msg[k] for k in _SHOT_KEYS if k in msg}}
+def shot_fields(msg: dict, keys: tuple[str, ...] = _SHOT_KEYS) -> dict[str, Any]:
+    """A shot's checked ``power``, ``angle``, ``a``, ``b``, ``theta`` (and ``cue``, ``push_out``,
+    ``called``; ``Shot``'s rules) from a dict holding those keys (a message's or a record's shot)."""
+    body = {"type": "shot", **{k: msg[k] for k in keys if k in msg}}
     try:
-        shot = Shot.model_validate(body)
+        shot = Shot.model_validate(body).model_dump()
     except ValidationError as exc:
         raise ProtocolError(_sentence(exc, body)) from None
-    return {k: getattr(shot, k) for k in _SHOT_KEYS}
+    return {k: shot[k] for k in keys}
 
 
 def parse_record(rec) -> dict[str, Any]:
     """A frame's record (docs/play.md, "Replay and share") as a checked dict:
     ``protocol``, ``game``, ``seed``, ``opponent``, ``player``, ``breaker``
-    (``human``/``ai``), ``assist`` and ``shots``, each shot ``by`` with its
-    ``power``, ``angle``, ``a``, ``b``, ``theta``."""
+    (``human``/``ai``), ``assist``, ``human_error`` and ``shots``, each shot ``by`` with its
+    ``power``, ``angle``, ``a``, ``b``, ``theta``, ``cue``, ``push_out``, ``called`` (what was
+    played), ``reply`` (the answer to a push out) and ``aimed`` (the person's shot before their
+    execution error). A record of ``RECORD_VERSIONS`` is read; version 2 knew the paper's game only."""
     if not isinstance(rec, dict):
         raise ProtocolError("record must be a JSON object (a frame's record)")
-    if rec.get("protocol") != PROTOCOL_VERSION:
-        raise ProtocolError(f"the record is of protocol {_shown(rec.get('protocol'))[:20]}; "
-                            f"this server replays protocol {PROTOCOL_VERSION}")
+    version = rec.get("protocol")
+    if isinstance(version, bool) or version not in RECORD_VERSIONS:
+        raise ProtocolError(f"the record is of protocol {_shown(version)[:20]}; "
+                            f"this server replays protocol {' and '.join(map(str, RECORD_VERSIONS))}")
     game = rec.get("game")
-    if game not in GAMES:
+    if game not in (GAMES if version >= 3 else GAMES[:1]):
         raise ProtocolError(f"the record's game must be one of {', '.join(GAMES)}")
     if rec.get("breaker") not in ("human", "ai"):
         raise ProtocolError("the record's breaker must be human or ai")
@@ -210,13 +279,24 @@ def parse_record(rec) -> dict[str, Any]:
     for k, sh in enumerate(shots):
         if not isinstance(sh, dict) or sh.get("by") not in ("human", "ai"):
             raise ProtocolError(f"the record's shot {k + 1} must be an object with by human or ai")
-        extra = [f for f in sh if f != "by" and f not in _SHOT_KEYS]
+        extra = [f for f in sh if f not in _RECORD_SHOT_KEYS]
         if extra or "power" not in sh or "angle" not in sh:
-            raise ProtocolError(f"the record's shot {k + 1} needs by, power, angle (and a, b, theta only)")
+            raise ProtocolError(f"the record's shot {k + 1} needs by, power, angle (and only "
+                                f"{', '.join(_RECORD_SHOT_KEYS[3:])})")
+        if sh.get("reply", "play") not in REPLIES:
+            raise ProtocolError(f"the record's shot {k + 1}: reply must be one of {', '.join(REPLIES)}")
         try:
-            out.append({"by": sh["by"], **shot_fields(sh)})
+            shot = {"by": sh["by"], **{k: v for k, v in shot_fields(sh).items()
+                                       if k in _STRIKE_KEYS or v not in (None, False)}}
+            if sh.get("aimed") is not None:
+                if not isinstance(sh["aimed"], dict) or any(f not in _STRIKE_KEYS for f in sh["aimed"]):
+                    raise ProtocolError(f"aimed must be an object of {', '.join(_STRIKE_KEYS)}")
+                shot["aimed"] = shot_fields(sh["aimed"], _STRIKE_KEYS)
         except ProtocolError as exc:
             raise ProtocolError(f"the record's shot {k + 1}: {exc}") from None
+        if "reply" in sh:
+            shot["reply"] = sh["reply"]
+        out.append(shot)
     opponent = rec.get("opponent", "")
     player = rec.get("player", DEFAULT_PLAYER)
     seed = rec.get("seed")
@@ -224,16 +304,25 @@ def parse_record(rec) -> dict[str, Any]:
             or not _NAME.fullmatch(player) or not (seed is None or (isinstance(seed, int) and not isinstance(seed, bool)
                                                                     and 0 <= seed < MAX_SEED)):
         raise ProtocolError("the record's opponent, player or seed is malformed")
+    try:
+        human_error = check_human_error(rec.get("human_error"))
+    except ValueError as exc:
+        raise ProtocolError(f"the record's {exc}") from None
     return {"protocol": PROTOCOL_VERSION, "game": game, "seed": seed, "opponent": opponent, "player": player,
             "breaker": rec["breaker"], "assist": rec.get("assist") if rec.get("assist") in ASSISTS else ASSISTS[0],
-            "shots": out}
+            "human_error": human_error, "shots": out}
+
+
 _RANGES = {"power": "power must lie in [0, 1]",
            "angle": f"angle must be radians in [-{MAX_ANGLE / math.pi:g} pi, {MAX_ANGLE / math.pi:g} pi]",
            "seed": "seed must be an integer in [0, 2^63)",
            "opponent": f"opponent must be at most {MAX_SPEC} characters"}
 _TYPES = {"power": "a number", "angle": "a number", "a": "a number", "b": "a number", "theta": "a number",
           "seed": "an integer in [0, 2^63)", "opponent": "a non-empty string (a spec of GET /api/opponents)",
-          "player": "a string", "game": "a string", "assist": "a string"}
+          "player": "a string", "game": "a string", "assist": "a string", "human_error": "a number or null",
+          "x": "a number of metres", "y": "a number of metres", "cue": "an object {x, y} (metres)",
+          "push_out": "true or false", "called": "an object {ball, pocket}", "ball": "a ball id such as \"8\"",
+          "pocket": "a pocket id", "option": "a string"}
 
 
 def _no_constants(name: str):
@@ -306,14 +395,22 @@ def parse(text: str | bytes) -> dict[str, Any]:
         raise ProtocolError(_sentence(exc, msg)) from None
 
 
-def balls_json(pos: np.ndarray, motion: np.ndarray, digits: int = 5) -> dict[str, list[float] | None]:
+def balls_json(pos: np.ndarray, motion: np.ndarray, digits: int = 5, ids=BALL_IDS) -> dict[str, list[float] | None]:
     """``{"white": [x, y], "r1": [x, y] or None, ...}`` (metres, rounded to
-    ``digits``) of one table's positions (16, 2) and motion codes; a ball in a
-    pocket is None."""
+    ``digits``) of one table's positions (n, 2) and motion codes, the balls
+    named by ``ids`` (default the paper's 16; a rule game's cue ball ``cue``
+    is sent as ``white``, its object balls by number ``"1"``..``"15"``); a
+    ball in a pocket is None."""
     out: dict[str, list[float] | None] = {}
-    for k, b in enumerate(BALL_IDS):
-        out[b] = None if motion[k] == POCKETED else [round(float(pos[k, 0]), digits), round(float(pos[k, 1]), digits)]
+    for k, b in enumerate(ids):
+        out[page_id(b)] = None if motion[k] == POCKETED else [round(float(pos[k, 0]), digits),
+                                                              round(float(pos[k, 1]), digits)]
     return out
+
+
+def page_id(ball: str) -> str:
+    """A ball's id in messages: the rule games' cue ball ``cue`` is ``white``, as in the paper's game."""
+    return "white" if ball == "cue" else ball
 
 
 def error(sentence: str) -> dict[str, str]:

@@ -255,6 +255,8 @@ class Connection:
                     elif msg["type"] == "replay":
                         for m in await self._on_game_thread(self.hub.replay, msg["record"]):
                             self.send(m)
+                    elif msg["type"] == "choice":
+                        await self._choice(msg)
                     else:
                         await self._shot(msg)
                 except ProtocolError as exc:
@@ -284,7 +286,7 @@ class Connection:
         # built first: a bad spec raises here and the game in progress stays as it was
         def start():
             s = self.hub.new_game(msg["opponent"], seed=msg["seed"], player=msg["player"], breaker=breaker,
-                                  game=msg["game"], assist=msg["assist"])
+                                  game=msg["game"], assist=msg["assist"], human_error=msg["human_error"])
             return s, s.state_message()
 
         await self._take(*(await self._on_game_thread(start)))
@@ -320,8 +322,19 @@ class Connection:
             # sent while the AI's visit is played: out of turn, however the game thread's queue stands
             raise ProtocolError("it is the AI's visit; wait for its shots")
         # whose turn it is is checked on the game thread, after any AI shot queued before this one
-        msgs = await self._on_game_thread(s.human_shot, msg["power"], msg["angle"], msg["a"], msg["b"], msg["theta"])
+        msgs = await self._on_game_thread(s.human_shot, msg["power"], msg["angle"], msg["a"], msg["b"], msg["theta"],
+                                          msg["cue"], msg["push_out"], msg["called"])
         self._deliver(s, msgs)
+        self._ai_if_due()
+
+    async def _choice(self, msg: dict) -> None:
+        """The human's answer to the AI's push out (nine-ball)."""
+        s = self.session
+        if s is None:
+            raise ProtocolError("there is no game yet; send new_game first")
+        if not hasattr(s, "human_choice"):
+            raise ProtocolError("there is no push out to answer in the paper's game")
+        self._deliver(s, await self._on_game_thread(s.human_choice, msg["option"]))
         self._ai_if_due()
 
     def _deliver(self, s: GameSession, msgs: list[dict]) -> None:

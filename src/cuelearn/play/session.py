@@ -24,10 +24,13 @@ import numpy as np
 
 from ..encodings import ObservationEncoding, balls_from_state, decode_actions
 from ..game.frame import PLAYER_A, PLAYER_B, Frame
+from ..game.game import DEFAULT_MAX_SPEED
+from ..physics import POCKETED, BallParams
+from .execution import PersonError
 from .opponents import Opponent
 from .protocol import ASSISTS, FRAME_RATE, GAMES, PROTOCOL_VERSION, ProtocolError, balls_json
 
-__all__ = ["GameSession", "HUMAN", "AI", "SIDES", "shot_frames", "replay_record"]
+__all__ = ["GameSession", "HUMAN", "AI", "SIDES", "shot_frames", "replay_record", "session_class"]
 
 HUMAN = PLAYER_A
 AI = PLAYER_B
@@ -42,7 +45,7 @@ def shot_frames(events, fps: float = FRAME_RATE, digits: int = 4) -> list[dict]:
     for k in range(max(n, 1)):
         t = min(k / fps, events.duration)
         s = events.state_at(t)
-        out.append({"t": round(t, 4), "balls": balls_json(s.pos, s.motion, digits)})
+        out.append({"t": round(t, 4), "balls": balls_json(s.pos, s.motion, digits, s.ids)})
     return out
 
 
@@ -76,16 +79,19 @@ class GameSession:
     def __init__(self, game_id: str, opponent, *, seed: int | None = None, breaker: int = HUMAN,
                  player: str = "guest", frame_id: int = 0, table: str = "pool-7ft", max_shots: int = 300,
                  on_end: Callable[[dict], None] | None = None, game: str = GAMES[0], assist: str = ASSISTS[0],
-                 on_shot: Callable[["GameSession"], None] | None = None) -> None:
+                 on_shot: Callable[["GameSession"], None] | None = None, human_error: float | None = None) -> None:
         self.id = game_id
         self.game_kind = game
         self.assist = assist
+        self.human_error = human_error
+        self.person = None if human_error is None else PersonError(human_error, seed, DEFAULT_MAX_SPEED)
         self.shots: list[dict] = []  # every shot's parameters, in order: the frame's record
         self.on_shot = on_shot  # called after each shot, before its messages are sent (the hub saves the frame)
         self.opponent = opponent
         self.seed = seed
         self.player_name = player
         self.frame = Frame(table, breaker=breaker, max_shots=max_shots)
+        self.breaker_side = breaker
         self.table = self.frame.game.table
         self.rng = np.random.default_rng(seed)
         self.on_end = on_end
@@ -111,6 +117,9 @@ class GameSession:
         h, a = self.frame.points
         return "human" if h > a else "ai" if a > h else "draw"
 
+    def points(self) -> dict[str, float]:
+        return {"human": self.frame.points[HUMAN], "ai": self.frame.points[AI]}
+
     def state_message(self) -> dict:
         g = self.frame.game
         msg = {"type": "state", "game": self.id, "balls": balls_json(g.state.pos, g.state.motion),
@@ -118,7 +127,7 @@ class GameSession:
                "reds_left": g.reds_left, "over": self.over, "shots": g.shots, "max_shots": g.max_shots,
                "breaker": SIDES[self.frame.breaker], "opponent": self.opponent.spec, "player": self.player_name,
                "ai": self.opponent.describe(), "rules": self.game_kind, "assist": self.assist,
-               "seed": self.seed, "record": self.record_of_shots()}
+               "human_error": self.human_error, "seed": self.seed, "record": self.record_of_shots()}
         if self.over:
             msg["winner"] = self.winner()
         return msg
@@ -143,36 +152,75 @@ class GameSession:
         """The frame's record (docs/play.md, "Replay and share"): what replays it bit for bit."""
         return {"protocol": PROTOCOL_VERSION, "game": self.game_kind, "seed": self.seed,
                 "opponent": self.opponent.spec, "player": self.player_name, "breaker": SIDES[self.frame.breaker],
-                "assist": self.assist, "shots": list(self.shots)}
+                "assist": self.assist, "human_error": self.human_error, "shots": list(self.shots)}
 
     def replay_shots(self, shots: list[dict]) -> None:
         """Play ``shots`` (a record's, in order) again, telling the opponent
         nothing (it saw them when they were first played): how a saved frame
         is resumed. ProtocolError if a shot is out of turn or past the end."""
         for sh in shots:
-            side = HUMAN if sh["by"] == "human" else AI
-            self._check(side)
-            shot = self.frame.play(sh["power"], sh["angle"], sh["theta"], sh["a"], sh["b"])
-            self.sides[side].add(shot.outcome)
-            self.shots.append(dict(sh))
+            self.play_recorded(sh, messages=False)
 
-    def _played(self, by: str, power: float, angle: float, a: float, b: float, theta: float) -> None:
-        self.shots.append({"by": by, "power": power, "angle": angle, "a": a, "b": b, "theta": theta})
+    def play_recorded(self, sh: dict, messages: bool = True) -> list[dict]:
+        """One recorded shot played again as it was played (``parse_record``'s
+        shot): its ``shot`` and ``state`` messages when ``messages``."""
+        side = HUMAN if sh["by"] == "human" else AI
+        self._check(side)
+        shot = self.frame.play(sh["power"], sh["angle"], sh["theta"], sh["a"], sh["b"], record=messages)
+        self.sides[side].add(shot.outcome)
+        self._played(sh["by"], sh["power"], sh["angle"], sh["a"], sh["b"], sh["theta"], sh.get("aimed"))
+        if not messages:
+            return []
+        msg = self._shot_message(sh["by"], sh["power"], sh["angle"], shot, sh["a"], sh["b"], sh["theta"])
+        if sh.get("aimed") is not None:
+            msg["aimed"] = sh["aimed"]
+        if self.over:
+            self.finished = True
+        return [msg, self.state_message()]
+
+    def _played(self, by: str, power: float, angle: float, a: float, b: float, theta: float,
+                aimed: dict | None = None) -> None:
+        self.shots.append({"by": by, "power": power, "angle": angle, "a": a, "b": b, "theta": theta,
+                           **({} if aimed is None else {"aimed": aimed})})
 
     def human_shot(self, power: float, angle: float, a: float = 0.0, b: float = 0.0,
-                   theta: float = 0.0) -> list[dict]:
+                   theta: float = 0.0, cue=None, push_out: bool = False, called=None) -> list[dict]:
         """The human plays (power, angle) with tip offset (a, b) ball radii and
         elevation theta degrees: ``[shot, state]`` messages (the state says
-        ``over`` and ``winner`` when the frame ended). Only a centre-ball shot
-        is handed to the opponent to learn from (its actions are power and angle)."""
+        ``over`` and ``winner`` when the frame ended); with the person's error on
+        (``human_error``), the shot played is the aimed one perturbed by it. Only
+        a centre-ball shot is handed to the opponent to learn from (its actions
+        are power and angle). The paper's game has no ball in hand, push out or call."""
         self._check(HUMAN)
+        if cue is not None or push_out or called is not None:
+            raise ProtocolError("the paper's game has no ball in hand, push out or called pocket "
+                                "(a potted white goes back on its spot)")
         before = self.frame.game.state.copy()
+        aimed = None
+        if self.person is not None:
+            aimed = {"power": power, "angle": angle, "a": a, "b": b, "theta": theta}
+            on = [k for k in range(1, before.n) if before.motion[k] != POCKETED]
+            played = self.person.apply(self.table, before.pos[0], before.pos[on], BallParams().R, **aimed)
+            power, angle, a, b, theta = (played[k] for k in ("power", "angle", "a", "b", "theta"))
         shot = self.frame.play(power, angle, theta, a, b, record=True)
         self.sides[HUMAN].add(shot.outcome)
-        self._played("human", power, angle, a, b, theta)
+        self._played("human", power, angle, a, b, theta, aimed)
         if a == 0.0 and b == 0.0 and theta == 0.0:
             self.opponent.after_human_shot(self.id, before, power, angle, shot)
-        return [self._shot_message("human", power, angle, shot, a, b, theta)] + self._after()
+        msg = self._shot_message("human", power, angle, shot, a, b, theta)
+        if aimed is not None:
+            msg["aimed"] = aimed
+        return [msg] + self._after()
+
+    def saved_state(self) -> dict:
+        """What a resume needs beyond the record: the generators' states."""
+        return {"rng": self.rng.bit_generator.state,
+                "person_rng": None if self.person is None else self.person.state}
+
+    def restore_state(self, saved: dict) -> None:
+        self.rng.bit_generator.state = saved["rng"]
+        if self.person is not None and saved.get("person_rng") is not None:
+            self.person.state = saved["person_rng"]
 
     def ai_shot(self) -> list[dict]:
         """The AI plays one shot of its visit: ``[shot, state]``."""
@@ -216,7 +264,8 @@ class GameSession:
                            "shots_human": self.sides[HUMAN].shots, "shots_ai": self.sides[AI].shots,
                            "ended": "cleared" if g.last is not None and g.last.terminated else "shot limit",
                            "seed": self.seed, "started": round(self.started, 3), "ended_at": round(time.time(), 3),
-                           "rules": self.game_kind, "assist": self.assist, "record": self.record_of_shots()}
+                           "rules": self.game_kind, "assist": self.assist, "human_error": self.human_error,
+                           "record": self.record_of_shots()}
             s = self.sides[AI]
             self.opponent.end(self.id, self.record, {"shots": s.shots, "points": a, "reds": s.reds,
                                                      "white": s.white, "no_hit": s.no_hit})
@@ -237,6 +286,8 @@ class GameSession:
 class _Recorded(Opponent):
     """The AI of a replayed record: its shots are the record's, it decides nothing."""
 
+    games = GAMES
+
     def __init__(self, spec: str) -> None:
         self.spec = spec
 
@@ -244,24 +295,27 @@ class _Recorded(Opponent):
         return None
 
 
+def session_class(game: str):
+    """The session that plays ``game``: ``GameSession`` for the paper's, ``RulesSession`` for the rule games."""
+    if game == GAMES[0]:
+        return GameSession
+    from .rules_session import RulesSession
+
+    return RulesSession
+
+
 def replay_record(record: dict, table: str = "pool-7ft", max_shots: int = 300) -> list[dict]:
     """A record's frame simulated again (``protocol.parse_record``'s dict):
-    a ``shot`` and a ``state`` message per shot, game id ``replay``, as the
-    frame's own were (the physics and rules are deterministic, so the same
-    parameters give the same frames bit for bit); then a last ``state`` if
-    the record has no shot. ProtocolError for a shot out of turn or past the end."""
-    s = GameSession("replay", _Recorded(record["opponent"]), seed=record["seed"], player=record["player"],
-                    breaker=HUMAN if record["breaker"] == "human" else AI, table=table, max_shots=max_shots,
-                    game=record["game"], assist=record["assist"])
+    a ``shot`` and a ``state`` message per shot (and the ``choice`` answering a
+    push out), game id ``replay``, as the frame's own were (the physics and
+    rules are deterministic, so the same parameters give the same frames bit
+    for bit); then a last ``state`` if the record has no shot. ProtocolError
+    for a shot out of turn or past the end, or one the rules refuse."""
+    cls = session_class(record["game"])
+    s = cls("replay", _Recorded(record["opponent"]), seed=record["seed"], player=record["player"],
+            breaker=HUMAN if record["breaker"] == "human" else AI, table=table, max_shots=max_shots,
+            game=record["game"], assist=record["assist"], human_error=record.get("human_error"))
     out = []
     for sh in record["shots"]:
-        side = HUMAN if sh["by"] == "human" else AI
-        s._check(side)
-        shot = s.frame.play(sh["power"], sh["angle"], sh["theta"], sh["a"], sh["b"], record=True)
-        s.sides[side].add(shot.outcome)
-        s._played(sh["by"], sh["power"], sh["angle"], sh["a"], sh["b"], sh["theta"])
-        out.append(s._shot_message(sh["by"], sh["power"], sh["angle"], shot, sh["a"], sh["b"], sh["theta"]))
-        if s.over:
-            s.finished = True
-        out.append(s.state_message())
+        out += s.play_recorded(sh)
     return out or [s.state_message()]
