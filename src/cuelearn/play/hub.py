@@ -37,7 +37,7 @@ from ..runs.files import atomic_write_json
 from ..physics import BallParams, get_table
 from ..physics.engine import THETA_LIMIT, TIP_OFFSET_LIMIT
 from ..render import TopView
-from ..render.topview import PALETTE
+from ..render.topview import NUMBER_BGR, PALETTE
 from .learner import LearnerStore
 from .opponents import AdaptiveOpponent, AdaptiveStore, LearnerOpponent, PlayerOpponent, check_client_spec, \
     offered_opponents
@@ -247,7 +247,8 @@ class Hub:
                           "image_width": view.width, "image_height": view.height, "scale": view.scale,
                           "u0": view.u0, "v0": view.v0,
                           "colours": {"white": _rgb(PALETTE["white"]), "red": _rgb(PALETTE["red"]),
-                                      "cloth": _rgb(PALETTE["cloth"])}},
+                                      "cloth": _rgb(PALETTE["cloth"]),
+                                      "numbers": {str(k): _rgb(c) for k, c in NUMBER_BGR.items()}}},
             }
         return self._hello
 

@@ -12,7 +12,9 @@
     last: $("last-shot"), aiInfo: $("ai-info"), aiName: $("ai-name"), message: $("message"),
     angleDeg: $("angle-deg"), spin: $("spin"), spinDot: $("spin-dot"), elevation: $("elevation"),
     elevationValue: $("elevation-value"), skip: $("skip"), share: $("share"), download: $("download"),
-    assist: $("assist"),
+    assist: $("assist"), game: $("game"), humanError: $("human-error"), stroke: $("stroke"),
+    pushOut: $("push-out"), playOn: $("play-on"), passBack: $("pass-back"), foul: $("foul"),
+    rulesInfo: $("rules-info"), rulesText: $("rules-text"), redsLabel: $("reds-label"),
   };
   const RAD = 180 / Math.PI;
   const ctx = el.canvas.getContext("2d");
@@ -24,6 +26,18 @@
     queue: [], anim: null, lastShot: null, pending: false, dropped: new Set(),
     opponents: null, started: false, dragging: false, seeded: false,
     record: null, replaying: null, retry: 0, pull: null, limits: { tip_offset: 1, theta: 90 },
+    cue: null, placing: false, call: null, hold: null,
+  };
+  const RULES_TEXT = {
+    paper: null,  // the page's own text
+    "nine-ball": "Nine-ball (WPA rules): hit the lowest numbered ball first; a ball potted on a legal shot keeps " +
+      "you at the table; the 9 potted on a legal shot wins. A foul (the white potted, the wrong ball first, no " +
+      "ball hit, no cushion after contact) gives the other player ball in hand anywhere; three fouls in a row " +
+      "lose. On the shot after the break you may push out; the other player then takes the table or hands it back.",
+    "eight-ball": "Eight-ball (WPA rules): the table is open after the break; the first called ball potted " +
+      "legally gives you its group (solids 1-7 or stripes 9-15). Clear your group, then pot the 8 in the pocket " +
+      "you call. The 8 early, in another pocket or with a foul loses. A foul gives ball in hand anywhere. " +
+      "Click a pocket to call it; on the 8 the pocket it is aimed at is called unless you click another.",
   };
   // ?replay=RECORD (base64url JSON): the page replays that frame instead of playing
   const REPLAY = (() => {
@@ -35,7 +49,7 @@
   })();
   // playback statistics (read by tests and bench/bench_play.py): one entry per animation,
   // the requestAnimationFrame timestamps (ms) of the frames drawn
-  window.cuelearnStats = { animations: [], shots: 0, states: 0, errors: [] };
+  window.cuelearnStats = { animations: [], shots: 0, states: 0, errors: [], fouls: [] };
 
   // ------------------------------------------------------------------ the connection
   function connect() {
@@ -85,6 +99,7 @@
     S.table = m.table;
     S.fps = m.fps || 60;
     if (m.limits) S.limits = m.limits;
+    fillChoosers(m);
     if (S.bg) { resumeOrStart(); return; }  // a reconnect: the picture is already drawn
     el.canvas.width = m.table.image_width;
     el.canvas.height = m.table.image_height;
@@ -114,24 +129,63 @@
     send({ type: "resume", player: el.name.value.trim() || "guest" });
   }
 
+  // the game and error choosers from hello (the server's lists: one place)
+  function fillChoosers(m) {
+    if (S.filled) return;
+    S.filled = true;
+    const savedGame = localStorage.getItem("cuelearn.game");
+    el.game.textContent = "";
+    for (const g of m.games || ["paper"]) {
+      const opt = document.createElement("option");
+      opt.value = g; opt.textContent = g;
+      el.game.appendChild(opt);
+    }
+    if ((m.games || []).includes(savedGame)) el.game.value = savedGame;
+    const savedError = localStorage.getItem("cuelearn.human_error");
+    for (const level of m.human_error_levels || []) {
+      const opt = document.createElement("option");
+      opt.value = String(level); opt.textContent = `${level}° aim spread`;
+      el.humanError.appendChild(opt);
+    }
+    if ([...el.humanError.options].some((o) => o.value === savedError)) el.humanError.value = savedError;
+    fillOpponents();
+    showRulesText(el.game.value);
+  }
+
   async function loadOpponents() {
     try {
       const r = await fetch("/api/opponents");
       const data = await r.json();
       S.opponents = data.opponents;
-      const saved = localStorage.getItem("cuelearn.opponent");
-      for (const o of data.opponents) {
-        const opt = document.createElement("option");
-        opt.value = o.spec;
-        opt.textContent = o.label;
-        el.opponent.appendChild(opt);
-      }
-      const specs = data.opponents.map((o) => o.spec);
-      el.opponent.value = specs.includes(saved) ? saved : (data.default || specs[0]);
+      S.defaultOpponent = data.default;
+      fillOpponents();
       maybeStart();
     } catch (e) {
       say("Could not read the list of opponents from the server.");
     }
+  }
+
+  // the chooser offers only the opponents that play the chosen game (their players' games)
+  function fillOpponents() {
+    if (!S.opponents) return;
+    const game = el.game.value || "paper";
+    const saved = el.opponent.value || localStorage.getItem("cuelearn.opponent");
+    el.opponent.textContent = "";
+    const fit = S.opponents.filter((o) => !o.games || o.games.includes(game));
+    for (const o of fit) {
+      const opt = document.createElement("option");
+      opt.value = o.spec;
+      opt.textContent = o.label;
+      el.opponent.appendChild(opt);
+    }
+    const specs = fit.map((o) => o.spec);
+    el.opponent.value = specs.includes(saved) ? saved : specs.includes(S.defaultOpponent) ? S.defaultOpponent : specs[0];
+  }
+
+  function showRulesText(game) {
+    if (!S.paperText) S.paperText = el.rulesText.textContent;
+    el.rulesText.textContent = RULES_TEXT[game] || S.paperText;
+    el.rulesText.dataset.game = game;
   }
 
   // ------------------------------------------------------------------ messages in order
@@ -140,6 +194,7 @@
       const m = S.queue.shift();
       if (m.type === "shot") { onShot(m); return; }
       if (m.type === "state") applyState(m);
+      if (m.type === "choice") onChoice(m);
     }
     updateControls();
   }
@@ -159,10 +214,18 @@
     if (m.record) S.record = m.record;
     if (m.over || (m.turn === "human" && !S.replaying)) S.skipVisit = false;
     if (m.assist && !S.replaying) el.assist.value = m.assist;
+    if (m.rules && !S.replaying && m.rules !== el.game.value) { el.game.value = m.rules; fillOpponents(); }
+    if (m.rules) showRulesText(m.rules);
+    if (!S.replaying) el.humanError.value = m.human_error === null || m.human_error === undefined ? "off" : String(m.human_error);
     if (m.resumed) say("Your frame in progress was resumed.");
+    S.cue = null; S.placing = false;  // the white is where the server says; a new place is dragged again
+    if (!m.on_the_eight) S.call = null;
     el.scoreHuman.textContent = fmt(m.score.human);
     el.scoreAi.textContent = fmt(m.score.ai);
-    el.reds.textContent = String(m.reds_left);
+    const rule = m.rules && m.rules !== "paper";
+    el.redsLabel.textContent = rule ? "Balls left" : "Reds left";
+    el.reds.textContent = String(rule ? m.balls_left : m.reds_left);
+    el.rulesInfo.textContent = rule ? rulesInfo(m) : "";
     el.shots.textContent = `${m.shots} of ${m.max_shots}`;
     const label = (S.opponents || []).find((o) => o.spec === m.opponent);
     el.aiName.textContent = m.opponent;
@@ -173,9 +236,42 @@
       el.turn.textContent = `Frame over: ${how} (${fmt(m.score.human)}–${fmt(m.score.ai)})`;
     } else {
       el.turn.dataset.turn = m.turn;
-      el.turn.textContent = m.turn === "human" ? "Your shot" : "The AI's shot";
+      el.turn.textContent = m.turn === "human" ? (m.answer === "human" ? "Your choice: take the table or hand it back"
+        : m.ball_in_hand ? "Your shot: ball in hand" : "Your shot") : "The AI's shot";
     }
     draw();
+  }
+
+  // what the rules say about the next shot (nine-ball, eight-ball)
+  function rulesInfo(m) {
+    if (m.over) return m.outcome ? `Frame over (${m.outcome.replace(/_/g, " ")}).` : "";
+    const who = m.turn === "human" ? "You" : "The AI";
+    const parts = [];
+    if (m.on && m.on.length) parts.push(m.break ? "the break" : `on: ${m.on.join(", ")}`);
+    if (m.ball_in_hand) parts.push(`${who === "You" ? "you have" : "the AI has"} ball in hand ` +
+      (m.ball_in_hand === "behind_head_string" ? "behind the head string" : "anywhere"));
+    if (m.groups && m.groups.human) parts.push(`you: ${m.groups.human}`);
+    else if (m.groups) parts.push("the table is open");
+    if (m.may_push_out) parts.push("a push out may be played");
+    if (m.on_the_eight) parts.push("on the 8: call its pocket");
+    return parts.join(" · ");
+  }
+
+  const FOUL_WORDS = { cue_ball_potted: "the cue ball potted", no_ball_hit: "no ball hit",
+                       wrong_ball_first: "the wrong ball hit first", no_cushion: "no cushion after contact",
+                       illegal_break: "an illegal break" };
+  function foulText(m) {
+    const who = m.by === "human" ? "you" : "the AI";
+    const names = m.fouls.map((f) => FOUL_WORDS[f] || f.replace(/_/g, " ")).join(", ");
+    const hand = m.ball_in_hand ? `; ${m.by === "human" ? "the AI has" : "you have"} ball in hand` +
+      (m.ball_in_hand === "behind_head_string" ? " behind the head string" : "") : "";
+    return `Foul by ${who}: ${names}${hand}.`;
+  }
+
+  function onChoice(m) {
+    const who = m.by === "human" ? "You" : "The AI";
+    say(m.option === "pass_back" ? `${who} handed the table back after the push out.`
+                                 : `${who} took the table after the push out.`);
   }
 
   function describeAi(m, label) {
@@ -227,10 +323,19 @@
   }
 
   function showResult(m) {
+    if (m.fouls) {
+      el.foul.textContent = m.fouls.length ? foulText(m) : "";
+      if (m.fouls.length) window.cuelearnStats.fouls.push(el.foul.textContent);
+      el.foul.dataset.fouls = m.fouls.join(",");
+    }
+    if (m.outcome) say(m.outcome === "shooter_wins" ? `${m.by === "human" ? "You win" : "The AI wins"} the frame.`
+                                                    : `${m.by === "human" ? "You lose" : "The AI loses"} the frame.`);
     const who = m.by === "human" ? "You" : "AI";
     const what = m.potted.length ? `potted ${m.potted.join(", ")}` : m.first_hit ? `hit ${m.first_hit}` : "hit nothing";
     const spin = m.a || m.b || m.theta ? ` with spin (${fmt(m.a || 0)}, ${fmt(m.b || 0)}, ${fmt(m.theta || 0)}°)` : "";
-    el.last.textContent = `${who}: ${what}${m.white_potted ? ", white potted" : ""}${spin} (${m.reward >= 0 ? "+" : ""}${fmt(m.reward)})`;
+    const err = m.aimed ? ` (aimed ${fmt(m.aimed.power)} at ${(m.aimed.angle * RAD).toFixed(1)}°, played ${fmt(m.power)} at ${(m.angle * RAD).toFixed(1)}°)` : "";
+    const tail = m.fouls ? (m.push_out ? " (push out)" : "") : ` (${m.reward >= 0 ? "+" : ""}${fmt(m.reward)})`;
+    el.last.textContent = `${who}: ${what}${m.white_potted ? ", white potted" : ""}${spin}${err}${tail}`;
   }
 
   // skip: the AI's visit (or a replay) to its end: the animation in flight and every queued shot
@@ -245,11 +350,19 @@
 
   function canAim() { return canShoot() || (S.turn === "human" && !S.over && !S.anim && S.balls); }
 
+  // the balls as the person sees them now: with ball in hand, the white where it was dragged
+  function shownBalls() {
+    if (!S.balls || !S.cue) return S.balls;
+    return { ...S.balls, white: S.cue };
+  }
+
   function draw(balls, aim = true) {
     if (!S.bg) return;
-    balls = balls || S.balls;
+    const still = !balls;
+    balls = balls || shownBalls();
     ctx.drawImage(S.bg, 0, 0);
     if (!balls) return;
+    if (still) drawRuleMarks();
     if (aim && canAim()) drawAim(balls);
     const t = S.table;
     const r = t.ball_radius * t.scale;
@@ -257,14 +370,105 @@
       const b = balls[id];
       if (!b) continue;
       const [u, v] = px(b[0], b[1]);
-      ctx.beginPath();
-      ctx.arc(u, v, r, 0, TWO_PI);
+      drawBall(id, u, v, r);
+    }
+  }
+
+  // a ball: the white, a paper red, or a numbered ball (1-8 solid, 9-15 white with a band of the colour
+  // of the number less 8, the number on a white spot): the render's colours (hello's table.colours.numbers)
+  function drawBall(id, u, v, r) {
+    const t = S.table, n = /^[0-9]+$/.test(id) ? Number(id) : 0;
+    const numbers = t.colours.numbers || {};
+    ctx.save();
+    ctx.beginPath();
+    ctx.arc(u, v, r, 0, TWO_PI);
+    if (!n) {
       ctx.fillStyle = id === "white" ? t.colours.white : t.colours.red;
       ctx.fill();
-      ctx.lineWidth = 1;
-      ctx.strokeStyle = "rgba(0,0,0,0.45)";
-      ctx.stroke();
+    } else {
+      const colour = numbers[String(n > 8 ? n - 8 : n)] || t.colours.red;
+      ctx.fillStyle = n > 8 ? t.colours.white : colour;
+      ctx.fill();
+      if (n > 8) {
+        ctx.save();
+        ctx.clip();
+        ctx.fillStyle = colour;
+        ctx.fillRect(u - r, v - r * 0.5, 2 * r, r);  // the stripe: half a radius either side, across the rows
+        ctx.restore();
+      }
+      ctx.beginPath();
+      ctx.arc(u, v, r * 0.55, 0, TWO_PI);
+      ctx.fillStyle = "#f5f5f5";
+      ctx.fill();
+      ctx.fillStyle = "#111";
+      ctx.font = `bold ${Math.max(7, Math.round(r * 0.8))}px system-ui, sans-serif`;
+      ctx.textAlign = "center";
+      ctx.textBaseline = "middle";
+      ctx.fillText(String(n), u, v + 0.5);
+      ctx.beginPath();
+      ctx.arc(u, v, r, 0, TWO_PI);
     }
+    ctx.lineWidth = 1;
+    ctx.strokeStyle = "rgba(0,0,0,0.45)";
+    ctx.stroke();
+    ctx.restore();
+  }
+
+  // the head string while the white is in hand behind it; the called pocket
+  function drawRuleMarks() {
+    const st = S.state, t = S.table;
+    if (!st || !t) return;
+    ctx.save();
+    if (st.turn === "human" && st.ball_in_hand === "behind_head_string" && st.head_string_y) {
+      const [u0, v0] = px(0, st.head_string_y), [u1, v1] = px(t.width, st.head_string_y);
+      ctx.strokeStyle = "rgba(255,255,255,0.35)";
+      ctx.setLineDash([6, 6]);
+      ctx.beginPath(); ctx.moveTo(u0, v0); ctx.lineTo(u1, v1); ctx.stroke();
+      ctx.setLineDash([]);
+    }
+    const call = currentCall();
+    if (call) {
+      const k = (t.pocket_ids || []).indexOf(call.pocket);
+      if (k >= 0) {
+        const [cx, cy, pr] = t.pockets[k], [u, v] = px(cx, cy);
+        ctx.strokeStyle = S.call ? "#e0b04a" : "rgba(224,176,74,0.6)";
+        ctx.lineWidth = 4;
+        ctx.beginPath(); ctx.arc(u, v, pr * t.scale * 1.2, 0, TWO_PI); ctx.stroke();
+      }
+    }
+    ctx.restore();
+  }
+
+  // eight-ball's call for the shot now: the pocket clicked (with the first ball the aim meets), or on the 8
+  // the pocket the 8 is sent toward (auto-called when obvious); null when nothing is called
+  function currentCall() {
+    const st = S.state;
+    if (!st || st.rules !== "eight-ball" || st.turn !== "human" || st.over || st.break || !S.balls) return null;
+    const balls = shownBalls(), angle = num(el.angle);
+    if (!Number.isFinite(angle)) return null;
+    const first = aimTarget(balls, angle).ball;
+    if (S.call) return first ? { ball: first, pocket: S.call } : null;
+    if (st.on_the_eight) { const p = autoCall(balls, angle); return p ? { ball: "8", pocket: p } : null; }
+    return null;
+  }
+
+  // the pocket the first ball the aim meets is sent toward, when that ball is the 8 and the line of centres
+  // points into a pocket's mouth within 15 degrees (an obvious call); else null
+  function autoCall(balls, angle) {
+    const t = S.table, target = aimTarget(balls, angle);
+    if (target.ball !== "8" || !balls["8"]) return null;
+    const [wx, wy] = balls.white, [bx, by] = balls["8"];
+    const gx = wx + Math.cos(angle) * target.s, gy = wy + Math.sin(angle) * target.s;
+    let ox = bx - gx, oy = by - gy;
+    const n = Math.hypot(ox, oy) || 1;
+    ox /= n; oy /= n;
+    let best = null, bestCos = Math.cos(15 / RAD);
+    t.pockets.forEach(([cx, cy], k) => {
+      const dx = cx - bx, dy = cy - by, d = Math.hypot(dx, dy) || 1;
+      const c = (dx * ox + dy * oy) / d;
+      if (c > bestCos) { bestCos = c; best = t.pocket_ids[k]; }
+    });
+    return best;
   }
 
   // where the white, sent along `angle`, first meets a red (centres 2R apart) or a cushion line
@@ -365,7 +569,13 @@
   function setBody(state) { document.body.dataset.state = state; }
 
   function updateControls() {
+    const st = S.state || {};
+    const answering = canShoot() && st.answer === "human";
     el.shoot.disabled = !canShoot();
+    el.stroke.disabled = !canShoot();
+    el.pushOut.hidden = !(st.may_push_out && st.turn === "human" && !st.over);
+    el.pushOut.disabled = !canShoot();
+    el.playOn.hidden = el.passBack.hidden = !answering;
     el.replay.disabled = !(S.lastShot && !S.anim);
     el.skip.disabled = !(S.anim && !S.anim.replay && (S.anim.shot.by === "ai" || S.replaying));
     el.share.disabled = !(S.record && S.record.shots.length);
@@ -378,15 +588,29 @@
 
   function say(text) { el.message.textContent = text || ""; }
 
-  function shoot() {
+  // opts.push_out: the shot is a push out (nine-ball). With ball in hand the white's dragged place goes as
+  // "cue" (metres; the server's rules check it); in eight-ball the call goes as "called"
+  function shoot(opts = {}) {
     if (!canShoot()) return;
     const power = num(el.power), angle = num(el.angle);
     if (!Number.isFinite(angle)) { say("The angle must be a number of radians."); return; }
     if (!(power >= 0 && power <= 1)) { say("The power must lie in [0, 1]."); return; }
     const a = Number(el.spin.dataset.a) || 0, b = Number(el.spin.dataset.b) || 0;
     const theta = Number(el.elevation.value) || 0;
+    const msg = { type: "shot", power, angle, a, b, theta };
+    const st = S.state || {};
+    if (S.cue && st.ball_in_hand) msg.cue = { x: S.cue[0], y: S.cue[1] };
+    if (opts.push_out) msg.push_out = true;
+    const call = currentCall();
+    if (call) msg.called = call;
+    else if (st.on_the_eight) { say("You are on the 8: aim it at a pocket, or click the pocket you call."); return; }
     say("");
-    if (send({ type: "shot", power, angle, a, b, theta })) { S.pending = true; updateControls(); }
+    if (send(msg)) { S.pending = true; updateControls(); }
+  }
+
+  function answer(option) {
+    if (!canShoot() || !(S.state && S.state.answer === "human")) return;
+    if (send({ type: "choice", option })) { S.pending = true; updateControls(); }
   }
 
   function newGame(noAsk) {
@@ -412,8 +636,14 @@
     S.seeded = true;
     const seed = given !== null && /^[0-9]{1,15}$/.test(given) ? Number(given) : Math.floor(Math.random() * 2 ** 31);
     S.record = null;
+    S.state = null; S.cue = null; S.call = null;
+    el.foul.textContent = "";
     localStorage.setItem("cuelearn.assist", el.assist.value);
-    send({ type: "new_game", opponent: el.opponent.value, seed, player: name, game: "paper", assist: el.assist.value });
+    localStorage.setItem("cuelearn.game", el.game.value);
+    localStorage.setItem("cuelearn.human_error", el.humanError.value);
+    const human_error = el.humanError.value === "off" ? null : Number(el.humanError.value);
+    send({ type: "new_game", opponent: el.opponent.value, seed, player: name, game: el.game.value || "paper",
+           assist: el.assist.value, human_error });
     updateControls();
   }
 
@@ -463,8 +693,22 @@
     ev.preventDefault();
     if (!S.table || !S.balls || !canAim()) return;
     el.canvas.setPointerCapture(ev.pointerId);
-    const [x, y] = pointerTable(ev), [wx, wy] = S.balls.white;
-    if (Math.hypot(x - wx, y - wy) < 2.5 * S.table.ball_radius && canShoot()) {
+    const [x, y] = pointerTable(ev), [wx, wy] = shownBalls().white;
+    const st = S.state || {};
+    const near = Math.hypot(x - wx, y - wy) < 2.5 * S.table.ball_radius;
+    if (near && st.ball_in_hand && st.turn === "human" && canShoot()) {  // ball in hand: drag the white
+      S.placing = true;
+      S.cue = [x, y];
+      draw();
+      return;
+    }
+    const pocket = st.rules === "eight-ball" && canShoot() ? pocketAt(x, y) : null;
+    if (pocket) {  // eight-ball: a press on a pocket calls it (again: the call is taken back)
+      S.call = S.call === pocket ? null : pocket;
+      draw();
+      return;
+    }
+    if (near && canShoot()) {
       S.pull = 0; S.pullFrom = [x, y];
       draw();
       return;
@@ -475,6 +719,7 @@
     setAngle(a);
   });
   el.canvas.addEventListener("pointermove", (ev) => {
+    if (S.placing) { S.cue = pointerTable(ev); draw(); return; }
     if (S.pull !== null) {
       const [x, y] = pointerTable(ev), ang = num(el.angle);
       const back = -((x - S.pullFrom[0]) * Math.cos(ang) + (y - S.pullFrom[1]) * Math.sin(ang));
@@ -488,6 +733,13 @@
   });
   const stopDrag = (ev) => {
     S.dragging = false;
+    if (S.placing) {
+      S.placing = false;
+      S.cue = [Number(S.cue[0].toFixed(5)), Number(S.cue[1].toFixed(5))];
+      window.cuelearnStats.placed = S.cue;
+      draw();
+      return;
+    }
     if (S.pull !== null) {
       const p = S.pull;
       S.pull = null;
@@ -497,6 +749,50 @@
   el.canvas.addEventListener("pointerup", stopDrag);
   el.canvas.addEventListener("pointercancel", stopDrag);
   el.canvas.addEventListener("touchstart", (ev) => ev.preventDefault(), { passive: false });
+
+  // the pocket whose mouth (1.5 of its radius) holds the table point (x, y) m, or null
+  function pocketAt(x, y) {
+    const t = S.table;
+    for (let k = 0; k < t.pockets.length; k++) {
+      const [cx, cy, r] = t.pockets[k];
+      if (Math.hypot(x - cx, y - cy) < 1.5 * r) return t.pocket_ids[k];
+    }
+    return null;
+  }
+
+  // power by hold: Space held, or the "Hold to shoot" button pressed, draws the cue back (full power after
+  // HOLD_FULL_MS), letting go shoots at that power; Space tapped (let go within TAP_MS) shoots at the
+  // slider's power, as before
+  const HOLD_FULL_MS = 1200, TAP_MS = 200;
+  function startHold(source) {
+    if (!canShoot() || S.hold) return;
+    S.hold = { start: performance.now(), source };
+    const tick = () => {
+      if (!S.hold) return;
+      const ms = performance.now() - S.hold.start;
+      if (S.hold.source === "button" || ms >= TAP_MS) { S.pull = Math.min(1, ms / HOLD_FULL_MS); setPower(S.pull); }
+      requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  }
+  function releaseHold() {
+    const h = S.hold;
+    if (!h) return;
+    S.hold = null;
+    const ms = performance.now() - h.start;
+    S.pull = null;
+    if (h.source === "key" && ms < TAP_MS) { draw(); shoot(); return; }  // a tap: the slider's power
+    const p = Math.round(Math.min(1, ms / HOLD_FULL_MS) * 100) / 100;
+    window.cuelearnStats.lastHold = { ms, power: p };
+    setPower(p);
+    if (p > 0.01) shoot(); else draw();
+  }
+  el.stroke.addEventListener("pointerdown", (ev) => { ev.preventDefault(); el.stroke.setPointerCapture(ev.pointerId); startHold("button"); });
+  el.stroke.addEventListener("pointerup", releaseHold);
+  el.stroke.addEventListener("pointercancel", () => { S.hold = null; S.pull = null; draw(); });
+  el.pushOut.addEventListener("click", () => shoot({ push_out: true }));
+  el.playOn.addEventListener("click", () => answer("play"));
+  el.passBack.addEventListener("click", () => answer("pass_back"));
 
   // the tip-offset dial: a press puts the tip there (inside the miscue limit the server checks)
   function setSpin(a, b) {
@@ -526,18 +822,29 @@
     if (t && t.tagName === "SELECT" && !["Enter", " "].includes(ev.key)) return;
     if (t && t.tagName === "BUTTON" && (ev.key === "Enter" || ev.key === " ") && t.id !== "shoot") return;
     const deg = Math.PI / 180;
-    const d = ev.shiftKey ? 0.05 * deg : ev.ctrlKey || ev.altKey ? 5 * deg : 0.5 * deg;
+    const d = ev.shiftKey ? 0.05 * deg : ev.ctrlKey ? 5 * deg : 0.5 * deg;
     const a = Number.isFinite(num(el.angle)) ? num(el.angle) : 0;
-    if (ev.key === "ArrowLeft") setAngle(a + d);
+    // the tip on the dial: Alt + arrows wherever the focus is, plain arrows on the dial itself (Home: centre)
+    const onDial = ev.altKey || (t && t.id === "spin");
+    const ARROWS = { ArrowUp: [0, 1], ArrowDown: [0, -1], ArrowLeft: [-1, 0], ArrowRight: [1, 0] };
+    if (onDial && ARROWS[ev.key]) {
+      const [da, db] = ARROWS[ev.key];
+      setSpin((Number(el.spin.dataset.a) || 0) + SPIN_STEP * da, (Number(el.spin.dataset.b) || 0) + SPIN_STEP * db);
+    } else if (t && t.id === "spin" && ev.key === "Home") setSpin(0, 0);
+    else if (ev.key === "ArrowLeft") setAngle(a + d);
     else if (ev.key === "ArrowRight") setAngle(a - d);
     else if (ev.key === "ArrowUp") setPower(Number(el.power.value) + 0.02);
     else if (ev.key === "ArrowDown") setPower(Number(el.power.value) - 0.02);
-    else if (ev.key === " " || ev.key === "Enter") shoot();
+    else if (ev.key === " ") { if (!ev.repeat) startHold("key"); }
+    else if (ev.key === "Enter") shoot();
     else if (ev.key === "r" || ev.key === "R") { if (!el.replay.disabled) animate(S.lastShot, true); }
     else if (ev.key === "s" || ev.key === "S") skip();
     else return;
     ev.preventDefault();
   });
+
+  document.addEventListener("keyup", (ev) => { if (ev.key === " " && S.hold && S.hold.source === "key") { ev.preventDefault(); releaseHold(); } });
+  const SPIN_STEP = 0.05;  // ball radii a key moves the tip
 
   el.power.addEventListener("input", () => setPower(Number(el.power.value)));
   el.angle.addEventListener("input", () => { showAngle(); draw(); });
@@ -548,14 +855,21 @@
   el.share.addEventListener("click", share);
   el.replay.addEventListener("click", () => { if (S.lastShot && !S.anim) animate(S.lastShot, true); });
   el.newGame.addEventListener("click", newGame);
+  el.game.addEventListener("change", () => { fillOpponents(); showRulesText(el.game.value); });
 
   // for tests: what the aiming line shows now (the first ball the white meets, or null: a cushion)
   window.cuelearnDebug = {
     aim: () => (S.balls ? aimTarget(S.balls, num(el.angle)).ball : undefined),
-    white: () => (S.balls ? S.balls.white : null),
+    white: () => (S.balls ? shownBalls().white : null),  // with ball in hand, where it was dragged
     balls: () => S.balls,
     record: () => S.record,
     shareLink: () => (S.record ? shareLink(S.record) : null),
+    state: () => S.state,
+    call: () => currentCall(),
+    autoCall: (balls, angle) => autoCall(balls, angle),
+    spin: () => [Number(el.spin.dataset.a), Number(el.spin.dataset.b)],
+    numbers: () => S.table && S.table.colours.numbers,
+    pockets: () => S.table && Object.fromEntries(S.table.pocket_ids.map((p, k) => [p, S.table.pockets[k]])),
     geometry: () => S.table && { image_width: S.table.image_width, image_height: S.table.image_height,
                                  u0: S.table.u0, v0: S.table.v0, scale: S.table.scale },
   };
