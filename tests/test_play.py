@@ -110,13 +110,14 @@ def test_parse_refuses_malformed_messages_with_one_sentence(name):
 
 
 def test_parse_reads_the_documented_messages():
+    rules = {"cue": None, "push_out": False, "called": None}  # protocol 3's fields (tests/test_play_rules.py)
     assert parse('{"type": "shot", "power": 1, "angle": -3.5}') == {"type": "shot", "power": 1.0, "angle": -3.5,
-                                                                     "a": 0.0, "b": 0.0, "theta": 0.0}
+                                                                     "a": 0.0, "b": 0.0, "theta": 0.0, **rules}
     assert parse('{"type": "shot", "power": 0.5, "angle": 1, "a": -0.3, "b": 0.6, "theta": 12.5}') == \
-        {"type": "shot", "power": 0.5, "angle": 1.0, "a": -0.3, "b": 0.6, "theta": 12.5}
+        {"type": "shot", "power": 0.5, "angle": 1.0, "a": -0.3, "b": 0.6, "theta": 12.5, **rules}
     m = parse('{"type": "new_game", "opponent": " expert:rank=1 ", "seed": 5}')
     assert m == {"type": "new_game", "opponent": "expert:rank=1", "seed": 5, "player": "guest", "game": "paper",
-                 "assist": "full"}
+                 "assist": "full", "human_error": None}
     assert parse('{"type": "new_game", "opponent": "random", "assist": "off"}')["assist"] == "off"
     assert parse('{"type": "resume", "player": "ann"}') == {"type": "resume", "player": "ann"}
     assert parse('{"type": "new_game", "opponent": "random", "player": "Ann B."}')["seed"] is None
