@@ -116,8 +116,9 @@ def test_an_opponent_plays_only_its_games(hub):
 
 
 def _human_in_hand(hub, name: str, seed: int = 3) -> RulesSession:
-    """A nine-ball frame where the human has ball in hand anywhere (a foul by the human, then by random)."""
-    s = hub.new_game("random", seed=seed, player=name, game="nine-ball")
+    """A nine-ball frame, the person's error on, where the human has ball in hand anywhere (a foul by the
+    human, then by random)."""
+    s = hub.new_game("random", seed=seed, player=name, game="nine-ball", human_error=0.5)
     s.human_shot(0.05, -math.pi / 2)  # the break: hits nothing, a foul; random has ball in hand
     while s.turn == "ai":
         s.ai_shot()
@@ -127,13 +128,13 @@ def _human_in_hand(hub, name: str, seed: int = 3) -> RulesSession:
 
 def test_ball_in_hand_is_checked_by_the_server_and_a_refused_place_changes_nothing(hub):
     s = _human_in_hand(hub, "hand")
-    before = (json.dumps(s.state_message()), s.rng.bit_generator.state)
+    before = (json.dumps(s.state_message()), s.rng.bit_generator.state, s.person.state)
     one = s.frame.balls["1"]
     for cue, why in (({"x": one[0] + R, "y": one[1]}, "touch ball 1"), ({"x": -0.1, "y": 0.5}, "on the cloth"),
                      ({"x": 0.5, "y": 5.0}, "on the cloth")):
         with pytest.raises(ProtocolError, match=why):
             s.human_shot(0.4, 1.0, cue=cue)
-        assert (json.dumps(s.state_message()), s.rng.bit_generator.state) == before
+        assert (json.dumps(s.state_message()), s.rng.bit_generator.state, s.person.state) == before
     spot = {"x": 0.2, "y": 0.3}
     msgs = s.human_shot(0.4, math.atan2(one[1] - 0.3, one[0] - 0.2), cue=spot)
     assert msgs[0]["cue"] == spot and msgs[0]["frames"][0]["balls"]["white"] == [0.2, 0.3]
