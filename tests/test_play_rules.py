@@ -17,8 +17,8 @@ pytest.importorskip("fastapi")
 from cuelearn.game.rules_frame import RulesFrame  # noqa: E402
 from cuelearn.play.hub import Hub  # noqa: E402
 from cuelearn.play.protocol import PROTOCOL_VERSION, ProtocolError, parse, parse_record  # noqa: E402
-from cuelearn.play.rules_session import RulesSession  # noqa: E402
-from cuelearn.play.session import HUMAN, replay_record  # noqa: E402
+from cuelearn.play.rules_session import RulesSession, replay_record  # noqa: E402
+from cuelearn.play.session import HUMAN  # noqa: E402
 
 R = 0.028575
 BREAK = (1.0, math.pi / 2)  # full power at the apex: every nine-ball rack of seeds 0-29 pots on it, legally

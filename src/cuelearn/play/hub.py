@@ -43,7 +43,8 @@ from .opponents import AdaptiveOpponent, AdaptiveStore, LearnerOpponent, PlayerO
     offered_opponents
 from .protocol import ASSISTS, FRAME_RATE, GAMES, PROTOCOL_VERSION, ProtocolError, parse_record
 from .protocol import HUMAN_ERROR_LEVELS, REPLIES
-from .session import AI, HUMAN, GameSession, replay_record, session_class
+from .rules_session import replay_record, session_class
+from .session import AI, HUMAN, GameSession
 
 __all__ = ["Hub", "IMAGE_WIDTH"]
 

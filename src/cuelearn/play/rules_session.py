@@ -36,10 +36,10 @@ from ..game.rules.base import head_string_y
 from ..game.rules_frame import RulesFrame, targets_of
 from ..physics import BallParams
 from .execution import PersonError
-from .protocol import ASSISTS, MAX_SEED, PROTOCOL_VERSION, ProtocolError, page_id
-from .session import AI, HUMAN, SIDES, GameSession, shot_frames
+from .protocol import ASSISTS, GAMES, MAX_SEED, PROTOCOL_VERSION, ProtocolError, page_id
+from .session import AI, HUMAN, SIDES, GameSession, Recorded, shot_frames
 
-__all__ = ["RulesSession", "ai_reply", "PLAY_ON_EASE"]
+__all__ = ["RulesSession", "ai_reply", "PLAY_ON_EASE", "session_class", "replay_record"]
 
 PLAY_ON_EASE = 0.2  # the AI takes a pushed-out table when its easiest pot is at least this easy (planner's ease)
 
@@ -302,3 +302,25 @@ class RulesSession(GameSession):
         if self.on_shot is not None:
             self.on_shot(self)
         return [self.state_message()]
+
+
+def session_class(game: str):
+    """The session that plays ``game``: ``GameSession`` for the paper's, ``RulesSession`` for the rule games."""
+    return GameSession if game == GAMES[0] else RulesSession
+
+
+def replay_record(record: dict, table: str = "pool-7ft", max_shots: int = 300) -> list[dict]:
+    """A record's frame simulated again (``protocol.parse_record``'s dict):
+    a ``shot`` and a ``state`` message per shot (and the ``choice`` answering a
+    push out), game id ``replay``, as the frame's own were (the physics and
+    rules are deterministic, so the same parameters give the same frames bit
+    for bit); then a last ``state`` if the record has no shot. ProtocolError
+    for a shot out of turn or past the end, or one the rules refuse."""
+    cls = session_class(record["game"])
+    s = cls("replay", Recorded(record["opponent"]), seed=record["seed"], player=record["player"],
+            breaker=HUMAN if record["breaker"] == "human" else AI, table=table, max_shots=max_shots,
+            game=record["game"], assist=record["assist"], human_error=record.get("human_error"))
+    out = []
+    for sh in record["shots"]:
+        out += s.play_recorded(sh)
+    return out or [s.state_message()]

@@ -30,7 +30,7 @@ from .execution import PersonError
 from .opponents import Opponent
 from .protocol import ASSISTS, FRAME_RATE, GAMES, PROTOCOL_VERSION, ProtocolError, balls_json
 
-__all__ = ["GameSession", "HUMAN", "AI", "SIDES", "shot_frames", "replay_record", "session_class"]
+__all__ = ["GameSession", "HUMAN", "AI", "SIDES", "shot_frames", "Recorded"]
 
 HUMAN = PLAYER_A
 AI = PLAYER_B
@@ -283,7 +283,7 @@ class GameSession:
         self._released = self.closed = True
 
 
-class _Recorded(Opponent):
+class Recorded(Opponent):
     """The AI of a replayed record: its shots are the record's, it decides nothing."""
 
     games = GAMES
@@ -293,29 +293,3 @@ class _Recorded(Opponent):
 
     def begin(self, frame_id: int):
         return None
-
-
-def session_class(game: str):
-    """The session that plays ``game``: ``GameSession`` for the paper's, ``RulesSession`` for the rule games."""
-    if game == GAMES[0]:
-        return GameSession
-    from .rules_session import RulesSession
-
-    return RulesSession
-
-
-def replay_record(record: dict, table: str = "pool-7ft", max_shots: int = 300) -> list[dict]:
-    """A record's frame simulated again (``protocol.parse_record``'s dict):
-    a ``shot`` and a ``state`` message per shot (and the ``choice`` answering a
-    push out), game id ``replay``, as the frame's own were (the physics and
-    rules are deterministic, so the same parameters give the same frames bit
-    for bit); then a last ``state`` if the record has no shot. ProtocolError
-    for a shot out of turn or past the end, or one the rules refuse."""
-    cls = session_class(record["game"])
-    s = cls("replay", _Recorded(record["opponent"]), seed=record["seed"], player=record["player"],
-            breaker=HUMAN if record["breaker"] == "human" else AI, table=table, max_shots=max_shots,
-            game=record["game"], assist=record["assist"], human_error=record.get("human_error"))
-    out = []
-    for sh in record["shots"]:
-        out += s.play_recorded(sh)
-    return out or [s.state_message()]
