@@ -51,6 +51,8 @@ BAD = {
     "push out as 1": '{"type": "shot", "power": 0.5, "angle": 1, "push_out": 1}',
     "called as text": '{"type": "shot", "power": 0.5, "angle": 1, "called": "8"}',
     "called without pocket": '{"type": "shot", "power": 0.5, "angle": 1, "called": {"ball": "8"}}',
+    "called ball too long": '{"type": "shot", "power": 0.5, "angle": 1, "called": {"ball": "888", "pocket": "rt"}}',
+    "called with more": '{"type": "shot", "power": 0.5, "angle": 1, "called": {"ball": "8", "pocket": "rt", "q": 1}}',
     "choice unknown": '{"type": "choice", "option": "rerack"}',
     "choice missing": '{"type": "choice"}',
     "human error too large": '{"type": "new_game", "opponent": "random", "human_error": 25}',

@@ -236,6 +236,7 @@ class Replay(_Message):
         return parse_record(v)
 
 
+_NESTED = {"cue": Cue, "called": Called}
 _MESSAGES = {"new_game": NewGame, "shot": Shot, "choice": Choice, "resume": Resume, "replay": Replay}
 _ADAPTER = TypeAdapter(Annotated[Union[NewGame, Shot, Choice, Resume, Replay], Field(discriminator="type")])
 _STRIKE_KEYS = ("power", "angle", "a", "b", "theta")
@@ -316,7 +317,9 @@ def parse_record(rec) -> dict[str, Any]:
 _RANGES = {"power": "power must lie in [0, 1]",
            "angle": f"angle must be radians in [-{MAX_ANGLE / math.pi:g} pi, {MAX_ANGLE / math.pi:g} pi]",
            "seed": "seed must be an integer in [0, 2^63)",
-           "opponent": f"opponent must be at most {MAX_SPEC} characters"}
+           "opponent": f"opponent must be at most {MAX_SPEC} characters",
+           "ball": "the called ball must be an object ball's number, such as \"8\"",
+           "pocket": "the called pocket must be a pocket id of hello's table.pocket_ids, such as \"rt\""}
 _TYPES = {"power": "a number", "angle": "a number", "a": "a number", "b": "a number", "theta": "a number",
           "seed": "an integer in [0, 2^63)", "opponent": "a non-empty string (a spec of GET /api/opponents)",
           "player": "a string", "game": "a string", "assist": "a string", "human_error": "a number or null",
@@ -352,6 +355,9 @@ def _sentence(exc: ValidationError, msg: dict) -> str:
     if t == "missing":
         return f"a {kind} message needs {key!r}"
     if t == "extra_forbidden":
+        parent = str(loc[-2]) if len(loc) >= 3 else None
+        if parent in _NESTED:  # cue {x, y}, called {ball, pocket}
+            return f"{parent} has no field {key[:40]!r} (fields: {', '.join(_NESTED[parent].model_fields)})"
         fields = [f for f in model.model_fields if f != "type"]
         return f"a {kind} message has no field {key[:40]!r} (fields: {', '.join(fields)})"
     if t == "value_error":
