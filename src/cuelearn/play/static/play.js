@@ -379,35 +379,38 @@
   function drawBall(id, u, v, r) {
     const t = S.table, n = /^[0-9]+$/.test(id) ? Number(id) : 0;
     const numbers = t.colours.numbers || {};
-    ctx.save();
     ctx.beginPath();
     ctx.arc(u, v, r, 0, TWO_PI);
-    if (!n) {
+    if (!n) {  // the white and the paper's reds: a disc, as fast as before numbered balls
       ctx.fillStyle = id === "white" ? t.colours.white : t.colours.red;
       ctx.fill();
-    } else {
-      const colour = numbers[String(n > 8 ? n - 8 : n)] || t.colours.red;
-      ctx.fillStyle = n > 8 ? t.colours.white : colour;
-      ctx.fill();
-      if (n > 8) {
-        ctx.save();
-        ctx.clip();
-        ctx.fillStyle = colour;
-        ctx.fillRect(u - r, v - r * 0.5, 2 * r, r);  // the stripe: half a radius either side, across the rows
-        ctx.restore();
-      }
-      ctx.beginPath();
-      ctx.arc(u, v, r * 0.55, 0, TWO_PI);
-      ctx.fillStyle = "#f5f5f5";
-      ctx.fill();
-      ctx.fillStyle = "#111";
-      ctx.font = `bold ${Math.max(7, Math.round(r * 0.8))}px system-ui, sans-serif`;
-      ctx.textAlign = "center";
-      ctx.textBaseline = "middle";
-      ctx.fillText(String(n), u, v + 0.5);
-      ctx.beginPath();
-      ctx.arc(u, v, r, 0, TWO_PI);
+      ctx.lineWidth = 1;
+      ctx.strokeStyle = "rgba(0,0,0,0.45)";
+      ctx.stroke();
+      return;
     }
+    ctx.save();
+    const colour = numbers[String(n > 8 ? n - 8 : n)] || t.colours.red;
+    ctx.fillStyle = n > 8 ? t.colours.white : colour;
+    ctx.fill();
+    if (n > 8) {
+      ctx.save();
+      ctx.clip();
+      ctx.fillStyle = colour;
+      ctx.fillRect(u - r, v - r * 0.5, 2 * r, r);  // the stripe: half a radius either side, across the rows
+      ctx.restore();
+    }
+    ctx.beginPath();
+    ctx.arc(u, v, r * 0.55, 0, TWO_PI);
+    ctx.fillStyle = "#f5f5f5";
+    ctx.fill();
+    ctx.fillStyle = "#111";
+    ctx.font = `bold ${Math.max(7, Math.round(r * 0.8))}px system-ui, sans-serif`;
+    ctx.textAlign = "center";
+    ctx.textBaseline = "middle";
+    ctx.fillText(String(n), u, v + 0.5);
+    ctx.beginPath();
+    ctx.arc(u, v, r, 0, TWO_PI);
     ctx.lineWidth = 1;
     ctx.strokeStyle = "rgba(0,0,0,0.45)";
     ctx.stroke();
