@@ -16,6 +16,8 @@ lies); playing a shot without choosing takes ``play``. The re-rack options
 after an illegal eight-ball break (WPA 3.3) are not offered: the frame
 takes the ruling's first option (play on), as the referee does;
 docs/game.md says so.
+A shot's ShotResult (its event log included) is kept as
+:attr:`RulesFrame.last_result` for a viewer to draw.
 """
 
 from __future__ import annotations
@@ -155,6 +157,7 @@ class RulesFrame:
         self.shots: list[FrameShot] = []
         self.options: list[str] = []          # what the incoming player may choose (FRAME_OPTIONS), now
         self.choices: dict[int, str] = {}     # shot index -> the option taken after it (other than play)
+        self.last_result = None               # the last shot's ShotResult (a viewer draws its events)
 
     @property
     def over(self) -> bool:
@@ -185,6 +188,11 @@ class RulesFrame:
             f = self.context["fouls_in_a_row"]
             self.context = {**self.context, "fouls_in_a_row": {"shooter": f["opponent"], "opponent": f["shooter"]}}
             self.choices[len(self.shots) - 1] = option
+
+    def may_pass_back(self) -> bool:
+        """Nine-ball: the last shot was a legal push out not yet answered, so the
+        player now at the table may hand it back to the pusher (WPA 2.4)."""
+        return "pass_back" in self.options and not self.over
 
     def on_the_eight(self) -> bool:
         """Eight-ball: the shooter's group is cleared, so the eight is its ball and must be called."""
@@ -248,6 +256,7 @@ class RulesFrame:
                          facts.first_hit)
         self.shots.append(shot)
         self.options = []  # a shot played without a choice takes the table as it lies
+        self.last_result = result  # the shot's ShotResult, its event log included (a viewer draws it)
         self._advance(ruling)
         return shot
 

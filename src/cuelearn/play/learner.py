@@ -75,7 +75,7 @@ class LearnerStore:
         self.started = time.perf_counter()
         self.elapsed = 0.0
         if self.run.holds_run():
-            self._continue(source, seed)
+            self._continue(source, seed, online)
         else:
             if source is None:
                 raise ValueError(f"{self.folder} holds no learner and no run to start one from was given")
@@ -95,7 +95,7 @@ class LearnerStore:
             self.run.open_logs()
             self.save()
 
-    def _continue(self, source, seed: int) -> None:
+    def _continue(self, source, seed: int, online: OnlineConfig | None = None) -> None:
         run = self.run
         if not run.checkpoint_file.exists():
             raise ValueError(f"{self.folder} holds weights but no checkpoint; it is not a learner cuelearn play wrote")
