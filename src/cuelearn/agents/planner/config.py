@@ -94,6 +94,12 @@ class PlannerConfig:
                                 "later round keeps the better half and samples twice as many)", lo=1, hi=256)
     reply_candidates: int = option(5, "search=sequence: pots per sampled outcome tried as the next shot (the best "
                                    "by the geometric estimate)", lo=1, hi=90)
+    reply_weight: float = option(1.0, "search=sequence: weight of the opponent's reply in a shot's value: a shot "
+                                 "that ends the visit (a miss, a safety) loses the opponent's expected visit "
+                                 "points from where it leaves the table (the greedy estimate of its next pot); "
+                                 "0: the visit alone", lo=0.0, hi=10.0)
+    sim_break: bool = option(True, "search=sequence: from the rack, play the break chosen by simulation under the "
+                             "planner's noise (computed once per table and rank, kept in memory; breaks.py)")
     reply_powers: int = option(3, "search=sequence: cue speeds per next-shot pot (where the white stops)", lo=1,
                                hi=16)
 

@@ -83,7 +83,8 @@ class PlannerPlayer(Player):
 
             c = self.config
             self._rule_planner = RuleGamePlanner(c.rank, c.max_speed, finalists=c.finalists,
-                                                 noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg)
+                                                 noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg,
+                                                 sim_break=c.search == "sequence" and c.sim_break)
         return self._rule_planner.shot(frame, rng)
 
     def plan(self, balls_list: Sequence[Balls], rng: RngLike) -> Plan:

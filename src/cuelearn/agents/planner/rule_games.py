@@ -14,7 +14,14 @@ One decision, for the table of a :class:`cuelearn.game.RulesFrame`:
    ball in hand, the cue ball is also put straight behind each pot at two
    distances (any legal place, behind the head string where the rules say).
    The break: three places on the head string, full speed at the apex ball
-   and two small offsets.
+   and two small offsets; with ``sim_break`` (the planner's
+   ``search=sequence``), the break chosen by simulation (``break_row``):
+   five places behind the head string, three speeds and seven cue angles
+   across the apex ball, played under the planner's noise by successive
+   halving (``RULE_BREAK_SCHEDULE``) and valued as any outcome below (a
+   legal break that pots and leaves a shot at the next target is worth
+   most; a scratch or a failed break nothing), computed once per (game,
+   table, rank) and kept in memory (``RULE_BREAK_CACHE``).
 3. **Nominal outcome** of every candidate in one ``simulate_batch`` call: a
    legal pot (the first ball hit is a target, the cue ball stays up, a ball
    that counts drops; the eight only in the called pocket), a win or a
@@ -53,6 +60,14 @@ EIGHT = "8"
 _OFFSETS_DEG = (-0.8, -0.4, 0.0, 0.4, 0.8)
 _SAFETY_SPEEDS = (0.8, 1.2, 1.8)
 _BREAK_OFFSETS_DEG = (-0.3, 0.0, 0.3)
+# the break by simulation (sim_break): cue places along the head string (m from the centre), speeds
+# (shares of max_speed), cue angles about the apex ball (deg), and the halving: (kept, samples each) a round
+_SIM_BREAK_X = (-0.3, -0.15, 0.0, 0.15, 0.3)
+_SIM_BREAK_SPEEDS = (0.75, 0.85, 0.95)
+_SIM_BREAK_OFFSETS_DEG = (-1.2, -0.8, -0.4, 0.0, 0.4, 0.8, 1.2)
+RULE_BREAK_SCHEDULE = ((None, 8), (12, 32), (3, 96))
+RULE_BREAK_SEED = 20212
+RULE_BREAK_CACHE: dict = {}
 
 
 def _unit(v):
@@ -115,7 +130,7 @@ class RuleGamePlanner:
 
     def __init__(self, rank: float = 1.0, max_speed: float = 6.0, powers: int = 5, finalists: int = 8,
                  noise_samples: int = 8, max_cut_deg: float = 80.0, pots: int = 10,
-                 params: BallParams = BallParams()):
+                 params: BallParams = BallParams(), sim_break: bool = False):
         self.rank = float(rank)
         self.max_speed = float(max_speed)
         self.noise = ExecutionNoise(self.rank, self.max_speed)
@@ -125,6 +140,7 @@ class RuleGamePlanner:
         self.noise_samples = int(noise_samples)
         self.min_cos_cut = math.cos(math.radians(max_cut_deg))
         self.params = params
+        self.sim_break = bool(sim_break)
 
     # ------------------------------------------------------------------ candidates
 
@@ -189,6 +205,51 @@ class RuleGamePlanner:
             for off in _BREAK_OFFSETS_DEG:
                 rows.append((x, hs, 0.95 * self.max_speed, phi + off, -1))
         return rows
+
+    def _sim_break_rows(self, frame: RulesFrame):
+        table, balls, R = frame.table, frame.balls, self.params.R
+        apex = min((b for b in balls if b != CUE), key=lambda b: balls[b][1])
+        hs = head_string_y(table) - R
+        rows = []
+        for dx in _SIM_BREAK_X:
+            x = table.width / 2 + dx
+            aim = np.asarray(balls[apex]) - np.array([x, hs])
+            phi = math.degrees(math.atan2(aim[1], aim[0]))
+            for share in _SIM_BREAK_SPEEDS:
+                for off in _SIM_BREAK_OFFSETS_DEG:
+                    rows.append((x, hs, share * self.max_speed, phi + off, -1))
+        return np.asarray(rows)
+
+    def break_row(self, frame: RulesFrame) -> np.ndarray:
+        """The break chosen by simulation (module docstring) for this frame's game and
+        table at this planner's rank: computed on the first rack met, then kept
+        (``RULE_BREAK_CACHE``), its own noise stream (``RULE_BREAK_SEED``)."""
+        key = (frame.game, frame.table.name, self.rank, self.max_speed)
+        row = RULE_BREAK_CACHE.get(key)
+        if row is not None:
+            return row.copy()
+        rows = self._sim_break_rows(frame)
+        targets = {b for b in frame.balls if b != CUE}
+        rng = np.random.default_rng(RULE_BREAK_SEED)
+        total, count = np.zeros(len(rows)), np.zeros(len(rows))
+        alive = np.arange(len(rows))
+        for keep, N in RULE_BREAK_SCHEDULE:
+            if keep is not None:
+                mean = total / np.maximum(count, 1)
+                alive = np.sort(alive[np.argsort(-mean[alive], kind="stable")[:keep]])
+            reps = np.repeat(alive, N)
+            noisy = rows[reps].copy()
+            if self.rank > 0:
+                power, angle, *_ = self.noise.perturb(rng, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
+                noisy[:, 2] = power * self.max_speed
+                noisy[:, 3] = np.degrees(angle)
+            v = self._values(frame, noisy, self._simulate(frame, noisy), targets)
+            np.add.at(total, reps, v)
+            np.add.at(count, reps, 1.0)
+        mean = total / np.maximum(count, 1)
+        best = rows[alive[int(np.argmax(mean[alive]))]]
+        RULE_BREAK_CACHE[key] = best
+        return best.copy()
 
     # ------------------------------------------------------------------ simulation
 
@@ -265,6 +326,8 @@ class RuleGamePlanner:
 
     def plan(self, frame: RulesFrame, rng) -> np.ndarray:
         """The intended shot: a row (cue x, cue y, V0, phi, called pocket or -1)."""
+        if frame.is_break and self.sim_break:
+            return self.break_row(frame)
         if frame.is_break:
             rows = np.asarray(self._break_rows(frame))
             targets = {b for b in frame.balls if b != CUE}

@@ -60,13 +60,18 @@ from numba import njit, prange
 from ...physics import POCKETED
 from ..rng import check_rng
 from . import geometry as geo
+from .breaks import paper_break, rack_tables
 from .search import Planner
-from .shots import KIND_BANK, KIND_DIRECT, N_BALLS, Plan, Rows
+from .shots import KIND_BANK, KIND_DIRECT, KIND_SAFETY, N_BALLS, Plan, Rows
 
 __all__ = ["SequencePlanner", "visit_points", "make_planner"]
 
 POINTS_PER_RED = 10.0   # the game's reward for a potted red
 HIT_POINTS = 0.5        # the game's reward for a red hit with nothing potted
+# the sequence search's extra safeties (scored by the opponent's reply): contacts as shares of the
+# full-to-edge cut either side (0.5 is a half-ball hit, as the greedy planner's), cue speeds (m/s)
+SAFETY_CONTACTS = (-0.75, -0.25, 0.25, 0.75)
+SAFETY_SPEEDS = (0.5, 1.1, 2.4)
 
 
 def visit_points(p, reds_left):
@@ -145,6 +150,28 @@ class SequencePlanner(Planner):
         p = self.values(root, win, root_tab, wpos, rpos, ron)
         return visit_points(p, ron.sum(axis=1))
 
+    def reply_values(self, root, win, root_tab, wpos, rpos, ron):
+        """The opponent's reply to a shot that ends the visit: ``reply_weight``
+        times its expected visit points from where the balls stop, by the
+        greedy estimate of its next pot (``leaf_values``; 0 with no weight)."""
+        if self.cfg.reply_weight == 0 or wpos.shape[0] == 0:
+            return np.zeros(wpos.shape[0])
+        return self.cfg.reply_weight * self.leaf_values(root, win, root_tab, wpos, rpos, ron)
+
+    def sample_frame_values(self, base, win, tab, strikes):
+        """Simulated shots from ``base`` (tables ``tab``, rows of ``strikes``): each
+        outcome's value in the frame's points, its reward plus the visit's leaf
+        value when the visit goes on, minus the opponent's reply when it ends;
+        and whether it potted a red, whether it potted the white."""
+        r = self._full(base, tab, strikes)
+        reward, reds, white, _, _, wpos, rpos, ron = self.outcomes(base, tab, r)
+        cont = (reds > 0) & ~white
+        v = reward.astype(np.float64).copy()
+        ci, ei = np.flatnonzero(cont), np.flatnonzero(~cont)
+        v[ci] += self.leaf_values(base, win, tab[ci], wpos[ci], rpos[ci], ron[ci])
+        v[ei] -= self.reply_values(base, win, tab[ei], wpos[ei], rpos[ei], ron[ei])
+        return v, reds > 0, white
+
     def state_values(self, root, win, root_tab, wpos, rpos, ron, depth):
         """V_depth of S positions (white (S, 2), reds (S, 15, 2), on (S, 15)),
         each derived from root table ``root_tab[s]``: the best next shot's Q
@@ -192,6 +219,30 @@ class SequencePlanner(Planner):
         np.maximum.at(out, shots.tab, q)
         return out
 
+    # ------------------------------------------------------------------ safeties
+
+    def safeties(self, base, tables):
+        """The greedy planner's safety rows (``CandidateShots.safeties``) and, for the
+        search that scores them by the opponent's reply, more of them: each red it
+        reaches also a quarter and three quarters ball either side and at the
+        softer and firmer ``SAFETY_SPEEDS``, so that where the white and the red
+        come to rest can be chosen."""
+        rows = super().safeties(base, tables)
+        if self.cfg.reply_weight == 0 or len(rows) == 0:
+            return rows
+        R = self.R
+        firsts = np.flatnonzero(np.r_[True, (rows.tab[1:] != rows.tab[:-1]) | (rows.red[1:] != rows.red[:-1])])
+        seeds = rows.take(firsts)  # the full-ball row of each (table, red): phi straight at the red, L1 its distance
+        half = np.arcsin(np.minimum(1.0, R / np.maximum(seeds.L1, 2 * R)))
+        parts = [rows]
+        for frac in SAFETY_CONTACTS:
+            for V in SAFETY_SPEEDS:
+                o = seeds.take(np.arange(len(seeds)))
+                o.phi = seeds.phi + frac * 2.0 * half
+                o.V0 = np.full(len(o), min(V, 0.95 * self.cfg.max_speed))
+                parts.append(o)
+        return Rows.concat(parts)
+
     # ------------------------------------------------------------------ spin
 
     def _spin_options(self, rows, reply=False):
@@ -228,6 +279,41 @@ class SequencePlanner(Planner):
             return super().plan(balls_list, rng)
         T = len(balls_list)
         check_rng(rng, T)
+        if not cfg.sim_break:
+            return self._search(balls_list, rng)
+        rack = rack_tables(self.table_arrays(balls_list), cfg.table)
+        if not rack.any():
+            return self._search(balls_list, rng)
+        # the rack: the break chosen by simulation (breaks.py, computed once); the other tables searched
+        t0 = time.perf_counter()
+        brk = paper_break(self)
+        rest = np.flatnonzero(~rack)
+        if rest.size:
+            sub_rng = rng if isinstance(rng, np.random.Generator) else [rng[i] for i in rest]
+            sub = self._search([balls_list[i] for i in rest], sub_rng)
+        else:
+            sub = None
+        plan = Plan(np.full(T, min(1.0, brk.V0 / cfg.max_speed)), np.full(T, brk.phi % (2 * math.pi)),
+                    np.full(T, brk.theta), np.full(T, brk.a), np.full(T, brk.b), np.full(T, brk.value),
+                    np.full(T, KIND_SAFETY), np.zeros(T, dtype=np.int64), np.full(T, -1), {}, {})
+        keys = set(sub.details) if sub is not None else {"stage"}
+        plan.details = {k: np.full(T, np.nan) for k in keys}
+        plan.details["break"] = rack.astype(np.float64)
+        plan.details["est_pot"] = np.where(rack, brk.pot_share, np.nan)
+        plan.details["est_white"] = np.where(rack, brk.white_share, np.nan)
+        if sub is not None:
+            for f in ("power", "angle", "theta", "a", "b", "score", "kind", "red", "pocket"):
+                getattr(plan, f)[rest] = getattr(sub, f)
+            for k, v in sub.details.items():
+                plan.details[k][rest] = v
+            plan.timings = dict(sub.timings)
+        plan.timings["total"] = time.perf_counter() - t0
+        return plan
+
+    def _search(self, balls_list, rng) -> Plan:
+        """The search of the module docstring for every table."""
+        cfg = self.cfg
+        T = len(balls_list)
         tm = {}
         t0 = time.perf_counter()
         deadline = t0 + cfg.budget_ms * 1e-3 * T if cfg.budget_ms > 0 else math.inf
@@ -326,7 +412,16 @@ class SequencePlanner(Planner):
         leaf = np.where(cont, visit_points(val, ron.sum(axis=1)), 0.0)
         direct = rows.kind == KIND_DIRECT
         prob = np.where(direct, rows.prob, 1.0)
-        prior = np.where(cont, prob * (reward + leaf) + (1 - prob) * HIT_POINTS, reward)
+        # the opponent's reply where the visit ends: after the nominal outcome itself when it ends the
+        # visit; after a miss of a pot that the nominal shot makes, from its white with the red put back
+        reply = np.zeros(len(rows))
+        if self.cfg.reply_weight > 0:
+            r2, on2 = rpos.copy(), ron.copy()
+            back = np.flatnonzero(cont & tgt & (rows.red >= 0))
+            r2[back, rows.red[back]] = base[0][rows.tab[back], 1 + rows.red[back]]
+            on2[back, rows.red[back]] = True
+            reply = self.reply_values(base, win, rows.tab, wpos, r2, on2)
+        prior = np.where(cont, prob * (reward + leaf) + (1 - prob) * (HIT_POINTS - reply), reward - reply)
         return rows, greedy, prior
 
     def _sample_into(self, base, win, rows, idx, N, depth, rng, stats):
@@ -346,8 +441,10 @@ class SequencePlanner(Planner):
         reward, reds, white, _, _, wpos, rpos, ron = self.outcomes(base, tab, r)
         cont = (reds > 0) & ~white
         v = np.zeros(n * N)
-        ci = np.flatnonzero(cont)
+        ci, ei = np.flatnonzero(cont), np.flatnonzero(~cont)
         v[ci] = self.state_values(base, win, tab[ci], wpos[ci], rpos[ci], ron[ci], depth)
+        reward = reward.astype(np.float64).copy()
+        reward[ei] -= self.reply_values(base, win, tab[ei], wpos[ei], rpos[ei], ron[ei])
         stats.add(idx[rep], reward, cont, v, reds > 0, white, depth)
 
 
