@@ -14,6 +14,7 @@ import numpy as np
 
 from cuelearn.agents.planner import PlannerPlayer
 from cuelearn.agents.planner import geometry as geo
+from cuelearn.agents.planner import breaks
 from cuelearn.agents.planner.breaks import BREAK_CACHE
 from cuelearn.encodings import balls_from_state
 from cuelearn.game import PoolGame
@@ -67,7 +68,7 @@ def test_the_simulated_break_goes_on_far_more_often_than_the_greedy_break():
     assert "break" not in off.details
 
 
-def test_the_break_is_chosen_once_draws_nothing_and_leaves_other_tables_alone():
+def test_the_break_is_chosen_once_draws_nothing_and_leaves_other_tables_alone(monkeypatch):
     """The break is computed once per table and settings (``BREAK_CACHE``), the
     caller's generators are not drawn from for a rack, and in a batch that
     mixes the rack with other tables those tables get the shot they get alone."""
@@ -76,6 +77,10 @@ def test_the_break_is_chosen_once_draws_nothing_and_leaves_other_tables_alone():
     other = balls_of(random_layout(9402, TABLE))
     seq.plan([rack], np.random.default_rng(0))
     n_cached = len(BREAK_CACHE)
+
+    def again(planner):
+        raise AssertionError("the break was chosen again")
+    monkeypatch.setattr(breaks, "_choose_break", again)  # from here on only the cached choice may be played
     g = np.random.default_rng(9403)
     before = g.bit_generator.state
     twice = seq.plan([rack, rack], [g, np.random.default_rng(1)])
