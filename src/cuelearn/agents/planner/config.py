@@ -100,6 +100,9 @@ class PlannerConfig:
                                  "0: the visit alone", lo=0.0, hi=10.0)
     sim_break: bool = option(True, "search=sequence: from the rack, play the break chosen by simulation under the "
                              "planner's noise (computed once per table and rank, kept in memory; breaks.py)")
+    clear_margin: float = option(2.0, "search=sequence: a table stops its reply rounds when its best shot leads "
+                                 "the next by this many standard errors of their difference (its samples' "
+                                 "spread); 0: every round for every table", lo=0.0, hi=100.0)
     reply_powers: int = option(3, "search=sequence: cue speeds per next-shot pot (where the white stops)", lo=1,
                                hi=16)
 

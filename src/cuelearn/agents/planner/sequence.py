@@ -373,6 +373,12 @@ class SequencePlanner(Planner):
             if time.perf_counter() >= deadline:
                 break
             nxt = _halve(rows.tab, score, alive) if rnd > 0 else alive
+            if rnd > 0 and cfg.clear_margin > 0:
+                # a table whose best shot leads its runner-up by clear_margin standard errors stops here
+                clear = stats.clear_winners(rows.tab, score, alive, cfg.clear_margin, T)
+                nxt = nxt[~clear[rows.tab[nxt]]]
+                if nxt.size == 0:
+                    break
             N = 1 if cfg.rank == 0 else cfg.reply_samples * 2 ** rnd
             if last is not None and time.perf_counter() + last[0] * N * nxt.size / last[1] > deadline:
                 break  # the round would not end within the budget
@@ -470,6 +476,10 @@ class _Stats:
         self.vsum = np.zeros(n)
         self.vcount = np.zeros(n)
         self.vdepth = np.full(n, -1)
+        self.xsum = np.zeros(n)   # the deepest depth's samples: sum and sum of squares of each one's value
+        self.xsq = np.zeros(n)
+        self.xn = np.zeros(n)
+        self.xdepth = np.full(n, -1)
 
     def add(self, rows, reward, cont, v, pot, white, depth):
         np.add.at(self.count, rows, 1.0)
@@ -484,9 +494,37 @@ class _Stats:
         self.vsum[deeper] = 0.0
         self.vcount[deeper] = 0.0
         self.vdepth[deeper] = depth
+        newer = np.unique(rows[self.xdepth[rows] < depth])
+        self.xsum[newer] = 0.0
+        self.xsq[newer] = 0.0
+        self.xn[newer] = 0.0
+        self.xdepth[newer] = depth
+        x = reward + np.where(cont, v, 0.0)
+        at = self.xdepth[rows] == depth
+        np.add.at(self.xsum, rows[at], x[at])
+        np.add.at(self.xsq, rows[at], x[at] ** 2)
+        np.add.at(self.xn, rows[at], 1.0)
         same = self.vdepth[r] == depth
         np.add.at(self.vsum, r[same], v[ci][same])
         np.add.at(self.vcount, r[same], 1.0)
+
+    def clear_winners(self, tab, score, alive, margin, T):
+        """(T,) bool: the tables whose best alive shot's value leads the next one's by
+        more than ``margin`` standard errors of their difference (from the samples
+        of the deepest search; a table with one alive shot is clear)."""
+        out = np.zeros(T, dtype=bool)
+        n = np.maximum(self.xn, 1.0)
+        mean = self.xsum / n
+        var = np.maximum(self.xsq / n - mean ** 2, 0.0) / np.maximum(self.xn - 1.0, 1.0)
+        for t in np.unique(tab[alive]):
+            a = alive[tab[alive] == t]
+            if a.size == 1:
+                out[t] = True
+                continue
+            o = a[np.argsort(-score[a], kind="stable")[:2]]
+            gap = score[o[0]] - score[o[1]]
+            out[t] = gap > margin * math.sqrt(var[o[0]] + var[o[1]]) and min(self.xn[o[0]], self.xn[o[1]]) >= 2
+        return out
 
     def q(self, prior, weight):
         """Q = E[reward] + P(goes on) E[V | goes on], blended with the prior."""
