@@ -63,9 +63,12 @@ def test_a_tiny_budget_still_returns_the_greedy_shot():
     # at rank 1 too it returns a legal shot for every table, and the tables stop after the nominal stage
     p1 = PlannerPlayer(rank=1.0, search="sequence", budget_ms=1e-6).plan(balls, np.random.default_rng(0))
     assert np.all(p1.details["stage"] == 0) and np.all(np.isfinite(p1.power)) and np.all(p1.red >= 0)
-    # with no budget every table's search runs to its last reply round (noise_rounds - 1 of them)
-    full = PlannerPlayer(rank=1.0, search="sequence").plan(balls[:3], np.random.default_rng(0))
+    # with no budget and clear_margin=0 every table's search runs to its last reply round (noise_rounds - 1
+    # of them); with the default clear_margin a table may stop after its first reply round, not before
+    full = PlannerPlayer(rank=1.0, search="sequence", clear_margin=0.0).plan(balls[:3], np.random.default_rng(0))
     assert np.all(full.details["stage"] == 1 + (PlannerConfig().noise_rounds - 1))
+    dflt = PlannerPlayer(rank=1.0, search="sequence").plan(balls[:3], np.random.default_rng(0))
+    assert np.all(dflt.details["stage"] >= 2)
 
 
 def _mirror_pair(others):
@@ -148,7 +151,7 @@ def test_spin_and_other_depths_play_pots(settings):
         o = PoolGame(layout=lay).play(plan.power[i], plan.angle[i], plan.theta[i], plan.a[i], plan.b[i])
         potted += int(len(o.potted) > 0 and not o.white_potted)
     assert potted >= 7, potted
-    assert np.all(plan.details["stage"] == 1 + (PlannerConfig().noise_rounds - 1))
+    assert np.all(plan.details["stage"] >= 2)  # at least one reply round (clear_margin may stop the others)
     if settings.get("spin"):
         off_centre = (plan.a != 0) | (plan.b != 0) | (plan.theta != 0)
         assert off_centre.any(), (plan.a, plan.b, plan.theta)

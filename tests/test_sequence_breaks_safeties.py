@@ -186,3 +186,45 @@ def test_an_easy_pot_is_still_played_beside_the_safeties():
     _, potted, plan = _left_to_opponent(PlannerPlayer(rank=1.0, search="sequence"), lay, 24, 9411)
     assert np.all(plan.kind == 0) and np.all(plan.red == 2), (plan.kind, plan.red)
     assert potted.sum() >= 20, potted.sum()
+
+
+# ---------------------------------------------------------------------- fewer samples on clear winners
+
+def test_clear_winners_are_those_ahead_by_the_margin_in_standard_errors():
+    """``_Stats.clear_winners``: two shots of a table with 8 samples each; a lead
+    of 5 points with a spread of 1 (standard error of the difference 0.5) is
+    clear at 2 standard errors, a lead of 0.5 with a spread of 3 (1.5) is not;
+    a table with one shot left is clear."""
+    from cuelearn.agents.planner.sequence import _Stats
+
+    rng = np.random.default_rng(9420)
+    st = _Stats(5)
+    z = rng.standard_normal(8)
+    z = (z - z.mean()) / z.std(ddof=1)  # exactly mean 0, spread 1
+    for row, mean, sd in ((0, 10.0, 1.0), (1, 5.0, 1.0), (2, 10.0, 3.0), (3, 9.5, 3.0), (4, 3.0, 1.0)):
+        x = mean + sd * z
+        st.add(np.full(8, row), x, np.zeros(8, dtype=bool), np.zeros(8), np.zeros(8, dtype=bool),
+               np.zeros(8, dtype=bool), 1)
+    tab = np.array([0, 0, 1, 1, 2])
+    score = np.array([10.0, 5.0, 10.0, 9.5, 3.0])
+    clear = st.clear_winners(tab, score, np.arange(5), 2.0, 3)
+    assert clear.tolist() == [True, False, True]
+    # the same leads at a margin of 20 standard errors: only the lone shot is clear
+    assert st.clear_winners(tab, score, np.arange(5), 20.0, 3).tolist() == [False, False, True]
+
+
+def test_stopping_clear_winners_early_keeps_the_full_search_choice():
+    """On 16 random layouts at rank 1, the default search (``clear_margin=2``)
+    stops some tables after their first reply round, and on those tables it
+    plays the shot (red and pocket) that the search with every round plays
+    on at least 3 in 4 of them (when written: 6 of the 16 stopped, 5 of them
+    the same shot)."""
+    balls = [balls_of(random_layout(s, TABLE)) for s in range(9430, 9446)]
+    gens = lambda: [np.random.default_rng([9431, i]) for i in range(16)]  # noqa: E731
+    quick = PlannerPlayer(rank=1.0, search="sequence").plan(balls, gens())
+    full = PlannerPlayer(rank=1.0, search="sequence", clear_margin=0.0).plan(balls, gens())
+    last = 1 + (PlannerPlayer(rank=1.0).config.noise_rounds - 1)
+    stopped = np.flatnonzero(quick.details["stage"] < last)
+    assert stopped.size >= 2, quick.details["stage"]
+    same = (quick.red[stopped] == full.red[stopped]) & (quick.pocket[stopped] == full.pocket[stopped])
+    assert same.mean() >= 0.75, (stopped, quick.red[stopped], full.red[stopped])
