@@ -17,8 +17,9 @@ One decision, for the table of a :class:`cuelearn.game.RulesFrame`:
    and two small offsets; with ``sim_break`` (the planner's
    ``search=sequence``), the break chosen by simulation (``break_row``):
    five places behind the head string, three speeds and seven cue angles
-   across the apex ball, played under the planner's noise by successive
-   halving (``RULE_BREAK_SCHEDULE``) and valued as any outcome below (a
+   across the apex ball, and the old break's rows, played under the
+   planner's noise (the same draws for every candidate of a round) by
+   successive halving (``RULE_BREAK_SCHEDULE``) and valued as any outcome below (a
    legal break that pots and leaves a shot at the next target is worth
    most; a scratch or a failed break nothing), computed once per (game,
    table, rank) and kept in memory (``RULE_BREAK_CACHE``).
@@ -218,7 +219,7 @@ class RuleGamePlanner:
             for share in _SIM_BREAK_SPEEDS:
                 for off in _SIM_BREAK_OFFSETS_DEG:
                     rows.append((x, hs, share * self.max_speed, phi + off, -1))
-        return np.asarray(rows)
+        return np.asarray(rows + self._break_rows(frame))  # the old break's rows compete too
 
     def break_row(self, frame: RulesFrame) -> np.ndarray:
         """The break chosen by simulation (module docstring) for this frame's game and
@@ -240,7 +241,10 @@ class RuleGamePlanner:
             reps = np.repeat(alive, N)
             noisy = rows[reps].copy()
             if self.rank > 0:
-                power, angle, *_ = self.noise.perturb(rng, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
+                # common random numbers: every candidate of a round meets the same N noise draws, so
+                # their differences are not buried under the spread of a chaotic shot
+                z = np.tile(rng.standard_normal((N, 2)), (alive.size, 1))
+                power, angle, *_ = self.noise.apply(z, noisy[:, 2] / self.max_speed, np.radians(noisy[:, 3]))
                 noisy[:, 2] = power * self.max_speed
                 noisy[:, 3] = np.degrees(angle)
             v = self._values(frame, noisy, self._simulate(frame, noisy), targets)

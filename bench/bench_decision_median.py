@@ -1,0 +1,56 @@
+"""Median decision time of the planner's searches on the same tables, in one run (issue 21, speed).
+
+    OMP_WAIT_POLICY=passive .venv/bin/python bench/bench_decision_median.py --batches 8 --tables 16 \\
+        [--specs "planner:rank=1;planner:rank=1,search=sequence,clear_margin=0;planner:rank=1,search=sequence"]
+
+Each spec plans ``--batches`` batches of ``--tables`` random layouts (seeds
+70000 on, the same for every spec; one generator per table), after one
+warm-up batch; a decision's time is its batch's time over the tables. The
+load average (``os.getloadavg``) is printed before and after: the machine
+is shared, so the figures hold only beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+from cuelearn.agents import load_player
+from cuelearn.encodings import balls_from_state
+from cuelearn.game.layout import random_layout
+from cuelearn.physics import get_table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--batches", type=int, default=8)
+    ap.add_argument("--tables", type=int, default=16)
+    ap.add_argument("--specs", default="planner:rank=1;planner:rank=1,search=sequence,clear_margin=0;"
+                                       "planner:rank=1,search=sequence")
+    args = ap.parse_args(argv)
+    table = get_table("pool-7ft")
+    out = {"load_start": os.getloadavg(), "tables": args.tables, "batches": args.batches, "specs": {}}
+    for spec in args.specs.split(";"):
+        player = load_player(spec)
+        ms = []
+        for b in range(args.batches + 1):
+            balls = [balls_from_state(random_layout(70000 + b * args.tables + i, table).to_state(), table)
+                     for i in range(args.tables)]
+            gens = [np.random.default_rng([70000, b, i]) for i in range(args.tables)]
+            t0 = time.perf_counter()
+            player.planner.plan(balls, gens)
+            if b > 0:
+                ms.append((time.perf_counter() - t0) * 1000 / args.tables)
+        out["specs"][spec] = {"median_ms": float(np.median(ms)), "ms": [round(x, 1) for x in ms]}
+        print(spec, json.dumps(out["specs"][spec]), os.getloadavg(), flush=True)
+    out["load_end"] = os.getloadavg()
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
