@@ -4,8 +4,8 @@
         [--specs "planner:rank=1;planner:rank=1,search=sequence,clear_margin=0;planner:rank=1,search=sequence"]
 
 Each spec plans ``--batches`` batches of ``--tables`` random layouts (seeds
-70000 on, the same for every spec; one generator per table), after one
-warm-up batch; a decision's time is its batch's time over the tables. The
+70000 on, the same for every spec; one generator per table; the specs
+take turns on each batch), after one warm-up batch; a decision's time is its batch's time over the tables. The
 load average (``os.getloadavg``) is printed before and after: the machine
 is shared, so the figures hold only beside it.
 """
@@ -34,19 +34,21 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     table = get_table("pool-7ft")
     out = {"load_start": os.getloadavg(), "tables": args.tables, "batches": args.batches, "specs": {}}
-    for spec in args.specs.split(";"):
-        player = load_player(spec)
-        ms = []
-        for b in range(args.batches + 1):
-            balls = [balls_from_state(random_layout(70000 + b * args.tables + i, table).to_state(), table)
-                     for i in range(args.tables)]
+    specs = args.specs.split(";")
+    players = {spec: load_player(spec) for spec in specs}
+    ms = {spec: [] for spec in specs}
+    for b in range(args.batches + 1):
+        balls = [balls_from_state(random_layout(70000 + b * args.tables + i, table).to_state(), table)
+                 for i in range(args.tables)]
+        for spec in specs:  # interleaved: a drift of the machine's load meets every spec alike
             gens = [np.random.default_rng([70000, b, i]) for i in range(args.tables)]
             t0 = time.perf_counter()
-            player.planner.plan(balls, gens)
+            players[spec].planner.plan(balls, gens)
             if b > 0:
-                ms.append((time.perf_counter() - t0) * 1000 / args.tables)
-        out["specs"][spec] = {"median_ms": float(np.median(ms)), "ms": [round(x, 1) for x in ms]}
-        print(spec, json.dumps(out["specs"][spec]), os.getloadavg(), flush=True)
+                ms[spec].append((time.perf_counter() - t0) * 1000 / args.tables)
+    for spec in specs:
+        out["specs"][spec] = {"median_ms": float(np.median(ms[spec])), "ms": [round(x, 1) for x in ms[spec]]}
+        print(spec, json.dumps(out["specs"][spec]), flush=True)
     out["load_end"] = os.getloadavg()
     print(json.dumps(out))
     return 0
