@@ -177,7 +177,10 @@ def test_with_no_likely_pot_the_safety_leaves_the_opponent_less():
 def test_an_easy_pot_is_still_played_beside_the_safeties():
     """The same hopeless reds and one red 0.3 m from a corner pocket, straight in
     from the white: the search pots it (all 24 draws choose the pot, and at
-    least 20 of them drop it; rank 1 pots such a ball on about 99%)."""
+    least 20 of them drop it; rank 1 pots such a ball on about 99%). It guards
+    against the safeties displacing a sure pot; the reply term's sign flipped,
+    or the reply taken ten times from every sample, does not make it fail
+    (the pot's 10 points dominate): those are caught by the safety test."""
     y = TABLE.length - R - 0.002
     pocket = TABLE.pockets[0, :2]
     red = pocket + 0.3 * np.array([1.0, 1.0]) / np.sqrt(2)
