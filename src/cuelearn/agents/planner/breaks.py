@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...game.layout import rack_layout
-from .shots import N_BALLS
+from .shots import N_BALLS, Rows
 
 __all__ = ["BreakChoice", "BREAK_CACHE", "rack_tables", "paper_break", "BREAK_SCHEDULE"]
 
@@ -83,7 +83,7 @@ def _key(cfg) -> tuple:
     return tuple(sorted(d.items()))
 
 
-def paper_break(planner, win_base=None) -> BreakChoice:
+def paper_break(planner) -> BreakChoice:
     """The break of the paper's game for this planner's table and settings (cached)."""
     cfg = planner.cfg
     key = _key(cfg)
@@ -96,9 +96,6 @@ def paper_break(planner, win_base=None) -> BreakChoice:
 
 
 def _choose_break(planner) -> BreakChoice:
-    from .search import TableArrays  # noqa: F401 (the base's type)
-    from .shots import Rows
-
     cfg = planner.cfg
     rack = _rack_positions(cfg.table)
     pos = rack[None].copy()
