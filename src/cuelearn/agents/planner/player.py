@@ -90,7 +90,7 @@ class PlannerPlayer(Player):
                                              "safeties": c.safeties > 0}
             self._rule_planner = RuleGamePlanner(c.rank, c.max_speed, finalists=c.finalists,
                                                  noise_samples=c.noise_samples, max_cut_deg=c.max_cut_deg,
-                                                 human=self.human, **kw)
+                                                 human=self.human, sim_break=c.search == "sequence" and c.sim_break, **kw)
         return self._rule_planner
 
     def rule_shot(self, frame, rng) -> dict:
