@@ -227,3 +227,60 @@ def test_workers_answer_the_edge_corpus_byte_for_byte_as_serial():
     assert b"Traceback" not in batched.stderr
     assert serial.stdout == batched.stdout
     assert len(batched.stdout.splitlines()) == len(lines)
+
+
+def _floats_over_magnitudes(rng, n):
+    """n floats spread evenly over the magnitudes 1e-323 to 1e308 (both signs),
+    with short and full-length digit strings, and the edge values."""
+    mantissa = rng.uniform(1.0, 10.0, n)
+    mantissa[: n // 4] = np.round(mantissa[: n // 4], 3)   # short decimal digits, as people type them
+    x = np.where(rng.random(n) < 0.5, -1.0, 1.0) * mantissa * 10.0 ** rng.integers(-323, 308, n).astype(float)
+    return np.concatenate([x, [0.0, -0.0, 5e-324, 1e-4, 1e16, np.nextafter(1e-4, 0), np.nextafter(1e16, 0)]])
+
+
+def test_the_fast_writer_gives_reprs_characters_inside_its_range_and_is_not_used_outside():
+    from cuelearn.physics.io import _REPR_PLAIN_MAX, _REPR_PLAIN_MIN, _fast_json
+
+    to_json = _fast_json()[1]
+    x = _floats_over_magnitudes(np.random.default_rng(11), 400_000)
+    x = np.concatenate([x, np.random.default_rng(12).uniform(0, 3, 400_000)])  # table coordinates, m
+    values = x.tolist()
+    written = to_json(values).decode()[1:-1].split(",")
+    mag = np.abs(x)
+    inside = ((mag >= _REPR_PLAIN_MIN) & (mag < _REPR_PLAIN_MAX)) | (x == 0)
+    same = np.array([w == repr(v) for w, v in zip(written, values)])
+    assert same[inside].all()
+    assert not same[~inside].all()   # outside, the characters differ: the range is needed
+
+
+def test_the_fast_reader_gives_the_values_of_json_loads():
+    from cuelearn.physics.io import _fast_json
+
+    from_json = _fast_json()[0]
+    rng = np.random.default_rng(13)
+    x = _floats_over_magnitudes(rng, 100_000)
+    texts = [fmt % v for v in x.tolist() for fmt in ("%r", "%.17g", "%.25e", "%.3g")]
+    texts += ["1e400", "-1e400", "-0", "-0.0", "1E5", "0.1000000000000000055511151231257827", "9007199254740993",
+              "2.4703282292062327e-324", "2.4703282292062328e-324", "123456789012345678901234567890"]
+    for t in texts:
+        a, b = from_json(t), json.loads(t)
+        assert type(a) is type(b) and np.float64(a).tobytes() == np.float64(b).tobytes(), t
+
+
+def test_response_lines_of_tables_with_floats_outside_the_fast_writers_range():
+    import dataclasses
+
+    batch = _batch(("cue", "1", "2"), 12, np.random.default_rng(4))
+    pos = batch.state.pos.copy()
+    odd = [1e-5, -1e-5, 5e-324, 0.0, -0.0, 1e16, 1.5e300, -2.5e-7, np.nextafter(1e-4, 0), float("nan"),
+           float("inf"), 1e-4]
+    for b, v in enumerate(odd):
+        pos[b, b % 3, b % 2] = v
+    duration = batch.duration.copy()
+    duration[11] = 3e-6
+    st = dataclasses.replace(batch.state, pos=pos)
+    batch = dataclasses.replace(batch, state=st, duration=duration)
+    rids = [f"t{b}" for b in range(12)]
+    want = [dumps(response(rids[b], batch.result(b))) for b in range(12)]
+    assert response_lines(rids, batch) == want
+    assert sum('"error"' in w for w in want) == 2 and any("e-05" in w for w in want)

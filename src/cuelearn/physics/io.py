@@ -340,6 +340,24 @@ def _fast_models(models_obj) -> Models | None:
     return models
 
 
+_fast_codec: list = []
+
+
+def _fast_json():
+    """``(from_json, to_json)`` of pydantic-core (a Rust JSON reader and
+    writer, 3-4x faster than the json module here), imported on first use:
+    loading it takes ~0.1-0.3 s that the commands without the fast path need
+    not pay. Its reader gives the same values as ``json.loads`` for every
+    line it accepts (correctly rounded floats, the same strings; it refuses
+    some that ``json.loads`` accepts, e.g. a lone surrogate: those take the
+    strict path). tests/test_simulate_fast.py holds both to that."""
+    if not _fast_codec:
+        from pydantic_core import from_json, to_json
+
+        _fast_codec[:] = from_json, to_json
+    return _fast_codec
+
+
 def parse_fast(data: bytes) -> RequestRow | None:
     """The request on one input line as a ``RequestRow``, or None for anything
     but an ordinary well-formed request (then ``loads`` and ``parse_request``
@@ -347,7 +365,7 @@ def parse_fast(data: bytes) -> RequestRow | None:
     to ``check_rows``. A key given twice is caught by counting colons: a line
     holds at least one per key, more only inside strings (then: None)."""
     try:
-        obj = json.loads(data.decode("utf-8"))
+        obj = _fast_json()[0](data)
     except Exception:  # noqa: BLE001 (any trouble at all: the strict reader decides)
         return None
     if type(obj) is not dict or not obj.keys() <= _REQUEST_KEY_SET:
@@ -457,31 +475,49 @@ def check_rows(table: Table, xy: np.ndarray, moving: np.ndarray, strikes: np.nda
 
 
 _json_str = json.encoder.encode_basestring_ascii  # what json.dumps(a str) returns
+# |x| in [_REPR_PLAIN_MIN, _REPR_PLAIN_MAX) (or x == 0): repr(x) has no exponent below
+# 1e-4 to clash with, and pydantic-core's writer gives repr's characters (the same
+# shortest round-trip digits; tests/test_simulate_fast.py checks millions)
+_REPR_PLAIN_MIN, _REPR_PLAIN_MAX = 1e-4, 1e16
 
 
 def response_lines(rids: list, batch: BatchResult) -> list[str]:
     """``dumps(response(rids[b], batch.result(b)))`` for every table b of the
-    batch, written from one template (the same characters, much faster)."""
+    batch, written from one template (the same characters, much faster). The
+    floats of the whole batch are written in one call of pydantic-core's
+    ``to_json`` (``repr`` costs ~0.6 us a float, a third of the answers' time)
+    wherever that gives ``repr``'s characters; a table with a float outside
+    that range takes ``repr``, one with a float that is not finite ``dumps``."""
     st = batch.state
     B, n = st.pocket.shape
     if B == 0:
         return []
-    ball = ", ".join(_json_str(bid).replace("%", "%%") + ': {"x": %r, "y": %r, "pocket": %s}' for bid in st.ids)
-    template = '{"id": %s, "balls": {' + ball + '}, "events": %d, "duration": %r, "first_hit": %s, ' \
+    ball = ", ".join(_json_str(bid).replace("%", "%%") + ': {"x": %s, "y": %s, "pocket": %s}' for bid in st.ids)
+    template = '{"id": %s, "balls": {' + ball + '}, "events": %d, "duration": %s, "first_hit": %s, ' \
         '"cushion_hits": %d, "truncated": %s}'
     pockets = np.array([_json_str(p) for p in batch.table.pocket_ids] + ["null"], dtype=object)  # index -1: null
     hit_names = np.array([_json_str(bid) for bid in st.ids] + ["null"], dtype=object)
+    floats = np.concatenate([st.pos.reshape(B, 2 * n), batch.duration.reshape(B, 1)], axis=1)  # x, y, ..., duration
+    with np.errstate(invalid="ignore"):
+        mag = np.abs(floats)
+        plain = (((mag >= _REPR_PLAIN_MIN) & (mag < _REPR_PLAIN_MAX)) | (floats == 0)).all(axis=1)
+    finite = np.isfinite(floats).all(axis=1)
+    values = floats.tolist()
+    text = _fast_json()[1](values).decode("ascii")  # "[[x,y,...],[...]]"
+    digits = [row.split(",") for row in text[2:-2].split("],[")]
+    for b in np.flatnonzero(~plain & finite).tolist():
+        digits[b] = list(map(repr, values[b]))
+    digits = np.array(digits, dtype=object).reshape(B, 2 * n + 1)
     cols = np.empty((B, 3 * n + 6), dtype=object)
     cols[:, 0] = [_json_str(r) if type(r) is str else json.dumps(r) for r in rids]
-    cols[:, 1:3 * n + 1:3] = st.pos[:, :, 0]
-    cols[:, 2:3 * n + 1:3] = st.pos[:, :, 1]
+    cols[:, 1:3 * n + 1:3] = digits[:, 0:2 * n:2]
+    cols[:, 2:3 * n + 1:3] = digits[:, 1:2 * n:2]
     cols[:, 3:3 * n + 1:3] = pockets[st.pocket]
     cols[:, -5] = batch.n_events
-    cols[:, -4] = batch.duration
+    cols[:, -4] = digits[:, -1]
     cols[:, -3] = hit_names[batch.first_hit]
     cols[:, -2] = batch.cushion_hits
     cols[:, -1] = np.where(batch.truncated, "true", "false")
     rows = cols.tolist()
-    finite = np.isfinite(st.pos).all(axis=(1, 2)) & np.isfinite(batch.duration)
     return [template % tuple(r) if f else dumps(response(rids[b], batch.result(b)))
             for b, (r, f) in enumerate(zip(rows, finite.tolist()))]
