@@ -15,10 +15,18 @@ random centre-ball shots into a 15-ball rack) repeated ``--repeat`` times.
   from that read to the end: the start-up (interpreter, imports, loading
   the numba cache) and the first group of lines are left out.
 
-Rounds interleave the three measurements, so each round's ratio compares
-figures taken within seconds of each other (robust to the load of other jobs
-on a shared machine; the load average is printed). The output of every CLI
-run is compared with the first one's, byte for byte.
+Rounds interleave the measurements, so each round's ratio compares figures
+taken within seconds of each other (the load average is printed); the median
+and the lowest round are reported. The output of every CLI run is compared
+with the first one's, byte for byte.
+
+Beside the wall-time ratio, the **CPU ratio**: simulate_batch's CPU seconds a
+shot (both numba threads, ``time.process_time``) over the CLI's while it
+streams (the child's CPU time from /proc at its first answers to its exit,
+over the answers in between; Linux only). On a machine whose cores
+other jobs keep busy that is what the wall ratio tends to; on an idle one the
+wall ratio can come close to it only if the reading and writing overlap the
+physics. It moves much less with the load than the wall times do.
 """
 
 from __future__ import annotations
@@ -53,39 +61,53 @@ def _batch_inputs(lines: list[bytes]):
     return reqs[0].table, reqs[0].models, states, strikes, sb
 
 
-def time_batch(inputs) -> float:
-    """Seconds of one simulate_batch call over every table."""
+def time_batch(inputs) -> tuple[float, float]:
+    """Wall and CPU seconds (all threads) of one simulate_batch call over every table."""
     from cuelearn.physics import simulate_batch
 
     table, models, states, strikes, sb = inputs
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     simulate_batch(table, states, strikes, sb, models=models, validate=False)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+def _cpu_s(pid: int) -> float | None:
+    """CPU seconds (user + system) a running process has used so far (Linux /proc), None elsewhere."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def time_cli(path: Path, workers: int) -> dict:
     """``cuelearn simulate --workers N < path``: wall seconds from start to
     exit, and the stream rate: answer lines per second from the first answers
-    received to the last (start-up and the first group left out)."""
+    received to the last (start-up and the first group left out), and the CPU
+    seconds a line over that same stretch (the child's CPU read from /proc at
+    the first answers, and from its rusage at exit)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     chunks = []
     with open(path, "rb") as fin:
         t0 = time.perf_counter()
         proc = subprocess.Popen(CLI + ["--workers", str(workers)], stdin=fin, stdout=subprocess.PIPE, env=env)
         fd = proc.stdout.fileno()
-        t_first = first_lines = None
+        t_first = first_lines = cpu_first = None
         while True:
             data = os.read(fd, 1 << 20)
             if not data:
                 break
             if t_first is None:
-                t_first, first_lines = time.perf_counter(), data.count(b"\n")
+                t_first, first_lines, cpu_first = time.perf_counter(), data.count(b"\n"), _cpu_s(proc.pid)
             chunks.append(data)
         t_end = time.perf_counter()
-        proc.wait()
+        _, status, usage = os.wait4(proc.pid, 0)  # (the child's CPU time with its exit)
+        proc.returncode = os.waitstatus_to_exitcode(status)
     out = b"".join(chunks)
     lines = out.count(b"\n")
+    cpu_end = usage.ru_utime + usage.ru_stime
     return {"wall_s": t_end - t0, "first_answer_s": t_first - t0, "out": out,
+            "stream_cpu_us_per_shot": None if cpu_first is None else (cpu_end - cpu_first) / (lines - first_lines) * 1e6,
             "stream_shots_per_s": (lines - first_lines) / (t_end - t_first), "end_to_end_shots_per_s": lines / (t_end - t0)}
 
 
@@ -112,31 +134,38 @@ def main() -> int:
         load0 = os.getloadavg()
         rounds = []
         for r in range(args.rounds):
-            batch_s = time_batch(inputs)
+            batch_s, batch_cpu = time_batch(inputs)
             cli = time_cli(src, args.workers)
             rec = {"batch_shots_per_s": shots / batch_s, "cli_stream_shots_per_s": cli["stream_shots_per_s"],
+                   "batch_cpu_us_per_shot": batch_cpu / shots * 1e6,
+                   "cli_cpu_us_per_shot": cli["stream_cpu_us_per_shot"],
                    "cli_shots_per_s": cli["end_to_end_shots_per_s"], "cli_wall_s": cli["wall_s"],
                    "cli_first_answer_s": cli["first_answer_s"], "output_identical": cli["out"] == first,
                    "load_average_1min": os.getloadavg()[0]}
             rec["ratio_stream"] = rec["cli_stream_shots_per_s"] / rec["batch_shots_per_s"]
             rec["ratio_end_to_end"] = rec["cli_shots_per_s"] / rec["batch_shots_per_s"]
+            rec["ratio_cpu"] = rec["batch_cpu_us_per_shot"] / rec["cli_cpu_us_per_shot"]
             rounds.append(rec)
             print(f"round {r + 1}: simulate_batch {rec['batch_shots_per_s']:,.0f} shots/s; CLI "
                   f"{rec['cli_stream_shots_per_s']:,.0f} shots/s streaming ({rec['ratio_stream']:.2f}x batch), "
                   f"{rec['cli_shots_per_s']:,.0f} end to end ({rec['ratio_end_to_end']:.2f}x; wall "
-                  f"{rec['cli_wall_s']:.2f} s, first answers after {rec['cli_first_answer_s']:.2f} s); "
-                  f"output identical: {rec['output_identical']}; load {rec['load_average_1min']:.1f}", flush=True)
+                  f"{rec['cli_wall_s']:.2f} s, first answers after {rec['cli_first_answer_s']:.2f} s); CPU a shot: "
+                  f"batch {rec['batch_cpu_us_per_shot']:.0f} us, CLI {rec['cli_cpu_us_per_shot']:.0f} us "
+                  f"({rec['ratio_cpu']:.2f}x); output identical: {rec['output_identical']}; load {rec['load_average_1min']:.1f}", flush=True)
     load1 = os.getloadavg()
     med = {k: float(np.median([r[k] for r in rounds])) for k in rounds[0] if k != "output_identical"}
+    low = {k: float(np.min([r[k] for r in rounds])) for k in rounds[0] if k != "output_identical"}
     print(f"\n{shots:,} racked shots, {os.cpu_count()} cores, numba {numba.get_num_threads()} threads, CLI "
           f"--workers {args.workers}; load average {load0[0]:.1f} before, {load1[0]:.1f} after.")
     print(f"Median of {args.rounds} rounds: simulate_batch {med['batch_shots_per_s']:,.0f} shots/s, CLI "
           f"{med['cli_stream_shots_per_s']:,.0f} streaming (**{med['ratio_stream']:.2f}x**), "
           f"{med['cli_shots_per_s']:,.0f} end to end ({med['ratio_end_to_end']:.2f}x).")
+    print(f"Ratio CLI streaming / simulate_batch: median {med['ratio_stream']:.2f}x, lowest {low['ratio_stream']:.2f}x "
+          f"(target 0.60x); CPU ratio median {med['ratio_cpu']:.2f}x, lowest {low['ratio_cpu']:.2f}x.")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"shots": shots, "workers": args.workers, "load_before": load0, "load_after": load1,
-                       "rounds": rounds, "median": med}, f, indent=1)
+                       "rounds": rounds, "median": med, "lowest": low}, f, indent=1)
     return 0 if all(r["output_identical"] for r in rounds) else 1
 
 

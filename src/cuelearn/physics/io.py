@@ -392,16 +392,20 @@ def parse_fast(data: bytes) -> RequestRow | None:
     if type(balls) is not dict or not 0 < len(balls) <= MAX_BALLS:
         return None
     values = list(balls.values())
-    if set(map(type, values)) != {dict} or not all(map(_BALL_FIELD_SET.issuperset, values)):
+    if set(map(type, values)) != {dict}:
         return None
     lens = list(map(len, values))
+    widest = max(lens)
+    # (a ball of at most two keys that has x and y has no other key)
+    if widest > 2 and not all(map(_BALL_FIELD_SET.issuperset, values)):
+        return None
     nkeys += len(values) + sum(lens)
     try:
         xy = list(chain.from_iterable(map(_XY, values)))
     except KeyError:  # a ball without x or y
         return None
     motion = None
-    if max(lens) > 2:
+    if widest > 2:
         motion = [b.get(f, 0.0) for b in values for f in _BALL_FIELDS[2:]]
         if not _plain_numbers(motion):
             return None
@@ -438,7 +442,6 @@ def row_from_request(req: ShotRequest) -> RequestRow:
 # A relative margin on the bounds checked with arrays: a number this close to a
 # bound goes to the sentence-giving path, which decides exactly.
 _MARGIN = 1e-9
-_OVERLAP_BLOCK = 1 << 20  # ball pairs per block of the overlap check (memory)
 
 
 def check_rows(table: Table, xy: np.ndarray, moving: np.ndarray, strikes: np.ndarray,
@@ -464,13 +467,14 @@ def check_rows(table: Table, xy: np.ndarray, moving: np.ndarray, strikes: np.nda
     n = xy.shape[1]
     if n > 1:  # squared distances against a squared bound (the margin covers the rounding)
         limit2 = ((2 * R - 1e-9) * (1 + _MARGIN)) ** 2
-        iu, ju = np.triu_indices(n, 1)
-        step = max(1, _OVERLAP_BLOCK // len(iu))
-        for lo in range(0, len(xy), step):
-            x, y = xy[lo:lo + step, :, 0], xy[lo:lo + step, :, 1]
-            dx, dy = x[:, iu] - x[:, ju], y[:, iu] - y[:, ju]
-            with np.errstate(invalid="ignore", over="ignore"):
-                ok[lo:lo + step] &= (dx * dx + dy * dy >= limit2).all(axis=1)
+        x, y = xy[:, :, 0].T.copy(), xy[:, :, 1].T.copy()  # (n, B): ball i against the balls after it, all rows
+        with np.errstate(invalid="ignore", over="ignore"):
+            for i in range(n - 1):
+                dx, dy = x[i + 1:] - x[i], y[i + 1:] - y[i]
+                dx *= dx
+                dy *= dy
+                dx += dy
+                ok &= (dx >= limit2).all(axis=0)
     return ok
 
 
