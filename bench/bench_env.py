@@ -1,6 +1,7 @@
 """Environment throughput: single env, native vector env, Sync/AsyncVectorEnv; render time.
 
-    .venv/bin/python bench/bench_env.py [--steps 4000] [--rounds 3] [--sizes 8,32,128] [--json out.json]
+    .venv/bin/python bench/bench_env.py [--steps 4000] [--rounds 3] [--sizes 8,32,128] [--wait-policy passive]
+                                        [--json out.json]
 
 Every configuration plays the paper's game (``cuelearn/Pool-v0`` defaults:
 ``tuples`` observations, ``vector`` actions, racked start or ``--layout
@@ -12,6 +13,14 @@ configurations run round-robin for ``--rounds`` rounds and each reports its
 best round (the machine is shared; other jobs steal whole rounds). Render
 time is the median over many frames of the paper's 256 x 128 BGR view, its
 grayscale, and the antialiased 512 x 256 picture for people.
+
+The ratio of the native env to ``AsyncVectorEnv`` (2 workers) is printed per
+round (figures taken within seconds of each other) with its median and
+lowest, beside the ratio of the best rounds. ``--wait-policy`` sets
+``OMP_WAIT_POLICY`` for numba's threads before anything loads (``default``:
+unset, libgomp's own spin-then-sleep; cuelearn's default is ``passive``,
+docs/benchmarks.md "Threading"): run it once with each to see what the
+policy costs the native env on a given machine.
 """
 
 from __future__ import annotations
@@ -98,8 +107,17 @@ def main() -> None:
     ap.add_argument("--sync-envs", type=int, default=8, help="SyncVectorEnv size (default 8)")
     ap.add_argument("--layout", default="rack", choices=("rack", "random"),
                     help="start of every game: rack (the env's default) or random layouts")
+    ap.add_argument("--wait-policy", default=None, choices=("passive", "active", "default"),
+                    help="OMP_WAIT_POLICY for numba's threads (default: as set, else cuelearn's passive; "
+                         "'default': unset, libgomp's own)")
     ap.add_argument("--json", default=None, help="also write the results as JSON")
     args = ap.parse_args()
+    if args.wait_policy == "default":
+        import cuelearn.physics  # noqa: F401  (it sets passive where unset; libgomp reads it at its first use)
+
+        os.environ.pop("OMP_WAIT_POLICY", None)
+    elif args.wait_policy:
+        os.environ["OMP_WAIT_POLICY"] = args.wait_policy.upper()
 
     import gymnasium as gym
     import numba
@@ -135,6 +153,14 @@ def main() -> None:
 
     best = {k: max(v) for k, v in rounds.items()}
     base = best["AsyncVectorEnv (2 workers)"]
+    per_round = {}
+    for n in sizes:
+        r = [a / b for a, b in zip(rounds[f"native vector env ({n} envs)"], rounds["AsyncVectorEnv (2 workers)"])]
+        per_round[n] = r
+        print(f"native ({n}) / async (2), per round: median {np.median(r):.2f}x, lowest {min(r):.2f}x "
+              f"({', '.join(f'{x:.2f}' for x in r)})")
+    print(f"OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'unset')}, numba layer {numba.threading_layer()}, "
+          f"load average {os.getloadavg()[0]:.1f}")
     print()
     print(f"{'configuration':32s} {'best steps/s':>12s} {'median':>9s} {'vs async-2':>10s}")
     for k, v in rounds.items():
@@ -147,7 +173,8 @@ def main() -> None:
                            "threading_layer": numba.threading_layer(),
                            "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
                            "python": platform.python_version(), "gymnasium": gym.__version__},
-               "steps": args.steps, "layout": args.layout, "rounds": rounds, "best": best, "render_ms": rend}
+               "steps": args.steps, "layout": args.layout, "rounds": rounds, "best": best,
+               "native_over_async_per_round": {str(n): r for n, r in per_round.items()}, "render_ms": rend}
         with open(args.json, "w") as f:
             json.dump(res, f, indent=1)
 

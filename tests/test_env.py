@@ -130,6 +130,30 @@ def test_action_nan_and_clipping():
     assert not info["action_clipped"]
 
 
+@pytest.mark.parametrize("name, symmetric", list(itertools.product(ACTIONS, (False, True))))
+def test_decode_batch_is_decode_row_by_row_bit_for_bit(name, symmetric):
+    """The vector env decodes a batch at once; the single env one row at a
+    time: the same bits, the same clip flags, the same error sentence."""
+    enc = ActionEncoding(name, symmetric=symmetric)
+    rng = np.random.default_rng(21)
+    for trial in range(200):
+        a = rng.uniform(-1.3, 1.3, (int(rng.integers(1, 40)), enc.size))
+        edge = rng.random(a.shape) < 0.1
+        a[edge] = rng.choice([0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, -1e-300, np.nextafter(1.0, 2.0)], edge.sum())
+        a = a.astype(np.float32) if trial % 2 else a
+        rows = [enc.decode(r) for r in a]
+        want = [np.array([r[k] for r in rows], dtype=dt) for k, dt in enumerate((np.float64, np.float64, bool))]
+        for w, g in zip(want, enc.decode_batch(a)):
+            assert w.dtype == g.dtype and w.tobytes() == g.tobytes()
+    a = rng.uniform(0.0, 1.0, (5, enc.size))
+    a[1, 0], a[3, 1] = 2.0, np.nan
+    with pytest.raises(ValueError) as one:
+        enc.decode(a[3])
+    with pytest.raises(ValueError) as batch:
+        enc.decode_batch(a)
+    assert str(batch.value) == str(one.value)
+
+
 # ---------------------------------------------------------------- single env
 
 

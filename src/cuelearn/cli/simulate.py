@@ -275,6 +275,10 @@ def _simulate(groups, workers: int, max_events: int) -> list:
     from cuelearn.physics import simulate_batch
 
     numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))  # (per calling thread)
+    # Tables handed to the threads one at a time as each finishes, not in fixed
+    # halves: the reading thread takes turns on the same cores and slows one
+    # half down (the results are the same bits; the env does the same).
+    numba.set_parallel_chunksize(1)  # (per calling thread: this pool's own)
     return [simulate_batch(table, states, strikes, strike_ball, models=models, max_events=max_events,
                            validate=False)
             for _, _, table, models, states, strikes, strike_ball in groups]
