@@ -100,30 +100,16 @@ class ActionEncoding:
     def decode_batch(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(B, k) actions -> power (B,), angle (B,) radians, clipped (B,) bool.
 
-        The same numbers as ``_decode_row`` on each row: the affine steps are
-        single IEEE operations (the same in numpy as in Python floats), the
-        angle is ``math.atan2`` of each row, and a row that needs clipping, or
-        holds a NaN (the error), goes through ``_decode_row`` itself.
-
         Raises:
             ValueError: wrong shape, or a NaN or infinite value.
         """
-        raw = np.asarray(actions, dtype=np.float64)
-        if raw.ndim != 2 or raw.shape[1] != self.size:
-            raise ValueError(f"{self.name} actions must have shape (B, {self.size}), got {raw.shape}")
-        a = (raw + 1.0) * 0.5 if self.symmetric else raw
-        with np.errstate(invalid="ignore"):
-            inside = (a >= 0.0) & (a <= 1.0)  # False for NaN too
-        plain = inside.all(axis=1)
-        power = a[:, 0].copy()
-        if self.name == "vector":
-            angle = np.array(list(map(math.atan2, (2.0 * a[:, 2] - 1.0).tolist(), (2.0 * a[:, 1] - 1.0).tolist())),
-                             dtype=np.float64).reshape(len(a))
-        else:
-            angle = a[:, 1] * TWO_PI
-        clipped = ~plain
-        for b in np.flatnonzero(clipped).tolist():  # out of [0, 1], or not finite (raises)
-            power[b], angle[b], _ = self._decode_row(raw[b].tolist())
+        a = np.asarray(actions, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != self.size:
+            raise ValueError(f"{self.name} actions must have shape (B, {self.size}), got {a.shape}")
+        rows = [self._decode_row(r) for r in a.tolist()]
+        power = np.array([r[0] for r in rows], dtype=np.float64)
+        angle = np.array([r[1] for r in rows], dtype=np.float64)
+        clipped = np.array([r[2] for r in rows], dtype=bool)
         return power, angle, clipped
 
     def decode(self, action) -> tuple[float, float, bool]:
