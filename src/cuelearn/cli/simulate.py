@@ -67,6 +67,8 @@ def read_lines(stream, before_wait=lambda: None, would_wait=None):
                 skipping = False
             elif len(buf) + nl - start > MAX_LINE_BYTES:
                 yield lineno, None
+            elif not buf:  # (the common case: the whole line in this chunk, one copy)
+                yield lineno, chunk[start:nl]
             else:
                 buf += chunk[start:nl]
                 yield lineno, bytes(buf)
@@ -198,7 +200,7 @@ def _run_pipelined(stdin, out: _Writer, workers: int, max_events: int) -> None:
             out.flush()
 
         for lineno, data in read_lines(stdin, drain, _would_wait(stdin)):
-            if data is not None and not data.strip():
+            if data is not None and (not data or data.isspace()):  # a blank line (isspace: no copy)
                 continue
             pending.append((lineno, data))
             if len(pending) >= CHUNK:
