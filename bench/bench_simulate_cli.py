@@ -1,6 +1,7 @@
 """``cuelearn simulate --workers 2`` against ``simulate_batch``, side by side in one run.
 
-    .venv/bin/python bench/bench_simulate_cli.py [--repeat 20] [--rounds 3] [--workers 2] [--json out.json]
+    .venv/bin/python bench/bench_simulate_cli.py [--repeat 50] [--rounds 3] [--workers 2] [--compare-src DIR]
+                                                 [--json out.json]
 
 Both sides get the same racked shots: ``bench/data/racked_200.jsonl`` (200
 random centre-ball shots into a 15-ball rack) repeated ``--repeat`` times.
@@ -12,8 +13,12 @@ random centre-ball shots into a 15-ball rack) repeated ``--repeat`` times.
   lines on stdin from a file, the answers to a file; timed from start to
   exit (end-to-end rate: shots / wall) and, its **stream rate**, the answer
   lines received after the first read of its output divided by the time
-  from that read to the end: the start-up (interpreter, imports, loading
-  the numba cache) and the first group of lines are left out.
+  from that read to the last: the start-up (interpreter, imports, loading
+  the numba cache), the first group of lines and the interpreter's exit are
+  left out. The group being simulated at the first answers counts in the
+  lines but only partly in the time: over G groups of ``CHUNK`` (1,024)
+  lines the stream rate reads up to about 1/G high, so use long inputs
+  (``--repeat 100``: 20,000 shots, ~20 groups, up to ~5 %).
 
 Rounds interleave the measurements, so each round's ratio compares figures
 taken within seconds of each other (the load average is printed); the median
@@ -22,8 +27,8 @@ with the first one's, byte for byte.
 
 Beside the wall-time ratio, the **CPU ratio**: simulate_batch's CPU seconds a
 shot (both numba threads, ``time.process_time``) over the CLI's while it
-streams (the child's CPU time from /proc at its first answers to its exit,
-over the answers in between; Linux only). On a machine whose cores
+streams (the child's CPU time from /proc at its first answers and at its
+last, over the answers in between; Linux only). On a machine whose cores
 other jobs keep busy that is what the wall ratio tends to; on an idle one the
 wall ratio can come close to it only if the reading and writing overlap the
 physics. It moves much less with the load than the wall times do.
@@ -80,42 +85,45 @@ def _cpu_s(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def time_cli(path: Path, workers: int) -> dict:
-    """``cuelearn simulate --workers N < path``: wall seconds from start to
-    exit, and the stream rate: answer lines per second from the first answers
-    received to the last (start-up and the first group left out), and the CPU
-    seconds a line over that same stretch (the child's CPU read from /proc at
-    the first answers, and from its rusage at exit)."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+def time_cli(path: Path, workers: int, src: Path = ROOT / "src") -> dict:
+    """``cuelearn simulate --workers N < path`` (the package in ``src``): wall
+    seconds from start to exit, and the stream rate: answer lines per second
+    from the first answers received to the last (the start-up, the first
+    group and the interpreter's exit left out), and the CPU seconds a line
+    over that same stretch (the child's CPU read from /proc with each read)."""
+    env = {**os.environ, "PYTHONPATH": str(src)}
     chunks = []
     with open(path, "rb") as fin:
         t0 = time.perf_counter()
         proc = subprocess.Popen(CLI + ["--workers", str(workers)], stdin=fin, stdout=subprocess.PIPE, env=env)
         fd = proc.stdout.fileno()
         t_first = first_lines = cpu_first = None
+        lines = 0
         while True:
             data = os.read(fd, 1 << 20)
             if not data:
                 break
+            t_last, cpu_last = time.perf_counter(), _cpu_s(proc.pid)
+            lines += data.count(b"\n")
             if t_first is None:
-                t_first, first_lines, cpu_first = time.perf_counter(), data.count(b"\n"), _cpu_s(proc.pid)
+                t_first, first_lines, cpu_first = t_last, lines, cpu_last
             chunks.append(data)
         t_end = time.perf_counter()
-        _, status, usage = os.wait4(proc.pid, 0)  # (the child's CPU time with its exit)
-        proc.returncode = os.waitstatus_to_exitcode(status)
+        proc.wait()
     out = b"".join(chunks)
-    lines = out.count(b"\n")
-    cpu_end = usage.ru_utime + usage.ru_stime
+    streamed = lines - first_lines
     return {"wall_s": t_end - t0, "first_answer_s": t_first - t0, "out": out,
-            "stream_cpu_us_per_shot": None if cpu_first is None else (cpu_end - cpu_first) / (lines - first_lines) * 1e6,
-            "stream_shots_per_s": (lines - first_lines) / (t_end - t_first), "end_to_end_shots_per_s": lines / (t_end - t0)}
+            "stream_cpu_us_per_shot": None if cpu_first is None else (cpu_last - cpu_first) / streamed * 1e6,
+            "stream_shots_per_s": streamed / (t_last - t_first), "end_to_end_shots_per_s": lines / (t_end - t0)}
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=20, help="racked_200 this many times (default 20: 4,000 shots)")
+    ap.add_argument("--repeat", type=int, default=50, help="racked_200 this many times (default 50: 10,000 shots)")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
     ap.add_argument("--workers", type=int, default=2, help="the CLI's --workers (default 2)")
+    ap.add_argument("--compare-src", default=None,
+                    help="also run the CLI of another source tree (e.g. an older commit's src) in every round")
     ap.add_argument("--json", default=None, help="also write the rounds as JSON")
     args = ap.parse_args()
 
@@ -145,6 +153,14 @@ def main() -> int:
             rec["ratio_stream"] = rec["cli_stream_shots_per_s"] / rec["batch_shots_per_s"]
             rec["ratio_end_to_end"] = rec["cli_shots_per_s"] / rec["batch_shots_per_s"]
             rec["ratio_cpu"] = rec["batch_cpu_us_per_shot"] / rec["cli_cpu_us_per_shot"]
+            if args.compare_src:
+                other = time_cli(src, args.workers, Path(args.compare_src))
+                rec["compared_output_identical"] = other["out"] == first
+                rec["compared_ratio_stream"] = other["stream_shots_per_s"] / rec["batch_shots_per_s"]
+                rec["compared_ratio_cpu"] = rec["batch_cpu_us_per_shot"] / other["stream_cpu_us_per_shot"]
+                print(f"  compared tree: CLI {other['stream_shots_per_s']:,.0f} shots/s streaming "
+                      f"({rec['compared_ratio_stream']:.2f}x batch), CPU a shot {other['stream_cpu_us_per_shot']:.0f} us "
+                      f"({rec['compared_ratio_cpu']:.2f}x); output identical: {rec['compared_output_identical']}")
             rounds.append(rec)
             print(f"round {r + 1}: simulate_batch {rec['batch_shots_per_s']:,.0f} shots/s; CLI "
                   f"{rec['cli_stream_shots_per_s']:,.0f} shots/s streaming ({rec['ratio_stream']:.2f}x batch), "
@@ -153,8 +169,8 @@ def main() -> int:
                   f"batch {rec['batch_cpu_us_per_shot']:.0f} us, CLI {rec['cli_cpu_us_per_shot']:.0f} us "
                   f"({rec['ratio_cpu']:.2f}x); output identical: {rec['output_identical']}; load {rec['load_average_1min']:.1f}", flush=True)
     load1 = os.getloadavg()
-    med = {k: float(np.median([r[k] for r in rounds])) for k in rounds[0] if k != "output_identical"}
-    low = {k: float(np.min([r[k] for r in rounds])) for k in rounds[0] if k != "output_identical"}
+    med = {k: float(np.median([r[k] for r in rounds])) for k in rounds[0] if "identical" not in k}
+    low = {k: float(np.min([r[k] for r in rounds])) for k in rounds[0] if "identical" not in k}
     print(f"\n{shots:,} racked shots, {os.cpu_count()} cores, numba {numba.get_num_threads()} threads, CLI "
           f"--workers {args.workers}; load average {load0[0]:.1f} before, {load1[0]:.1f} after.")
     print(f"Median of {args.rounds} rounds: simulate_batch {med['batch_shots_per_s']:,.0f} shots/s, CLI "
@@ -162,11 +178,15 @@ def main() -> int:
           f"{med['cli_shots_per_s']:,.0f} end to end ({med['ratio_end_to_end']:.2f}x).")
     print(f"Ratio CLI streaming / simulate_batch: median {med['ratio_stream']:.2f}x, lowest {low['ratio_stream']:.2f}x "
           f"(target 0.60x); CPU ratio median {med['ratio_cpu']:.2f}x, lowest {low['ratio_cpu']:.2f}x.")
+    if args.compare_src:
+        print(f"Compared tree ({args.compare_src}): streaming median {med['compared_ratio_stream']:.2f}x, lowest "
+              f"{low['compared_ratio_stream']:.2f}x; CPU ratio median {med['compared_ratio_cpu']:.2f}x, lowest "
+              f"{low['compared_ratio_cpu']:.2f}x.")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"shots": shots, "workers": args.workers, "load_before": load0, "load_after": load1,
                        "rounds": rounds, "median": med, "lowest": low}, f, indent=1)
-    return 0 if all(r["output_identical"] for r in rounds) else 1
+    return 0 if all(v for r in rounds for k, v in r.items() if "identical" in k) else 1
 
 
 if __name__ == "__main__":
