@@ -67,6 +67,8 @@ def read_lines(stream, before_wait=lambda: None, would_wait=None):
                 skipping = False
             elif len(buf) + nl - start > MAX_LINE_BYTES:
                 yield lineno, None
+            elif not buf:  # (the common case: the whole line in this chunk, one copy)
+                yield lineno, chunk[start:nl]
             else:
                 buf += chunk[start:nl]
                 yield lineno, bytes(buf)
@@ -198,7 +200,7 @@ def _run_pipelined(stdin, out: _Writer, workers: int, max_events: int) -> None:
             out.flush()
 
         for lineno, data in read_lines(stdin, drain, _would_wait(stdin)):
-            if data is not None and not data.strip():
+            if data is not None and (not data or data.isspace()):  # a blank line (isspace: no copy)
                 continue
             pending.append((lineno, data))
             if len(pending) >= CHUNK:
@@ -275,6 +277,10 @@ def _simulate(groups, workers: int, max_events: int) -> list:
     from cuelearn.physics import simulate_batch
 
     numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))  # (per calling thread)
+    # Tables handed to the threads one at a time as each finishes, not in fixed
+    # halves: the reading thread takes turns on the same cores and slows one
+    # half down (the results are the same bits; the env does the same).
+    numba.set_parallel_chunksize(1)  # (per calling thread: this pool's own)
     return [simulate_batch(table, states, strikes, strike_ball, models=models, max_events=max_events,
                            validate=False)
             for _, _, table, models, states, strikes, strike_ball in groups]
