@@ -1,6 +1,6 @@
 """Nine-ball and eight-ball by player and rank, from the break, at tournament noise.
 
-    PYTHONPATH=src python bench/bench_rule_games.py [--racks 32] [--frames 16] [--seed 2026] [--json out.json]
+    PYTHONPATH=src python bench/bench_rule_games.py [--racks 32] [--frames 16] [--seed 2026] [--players SPEC ...] [--no-match] [--json out.json]
 
 For each game and player: racks alone at the table (``experiments.rule_games.play_racks``:
 shots potting a legal ball, fouls per rack, break and run = the rack won in the
@@ -29,11 +29,13 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=16)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--games", nargs="+", default=["nine-ball", "eight-ball"])
+    ap.add_argument("--players", nargs="+", default=list(PLAYERS), help="player specs (default: the ranks and random)")
+    ap.add_argument("--no-match", action="store_true", help="racks only, no match against planner:rank=1")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     out = {"racks": args.racks, "frames": args.frames, "seed": args.seed, "rows": []}
     for game in args.games:
-        for spec in PLAYERS:
+        for spec in args.players:
             player = load_player(spec)
             t0 = time.perf_counter()
             per = play_racks(player, game, args.racks, seed=args.seed)
@@ -41,7 +43,8 @@ def main() -> None:
             row = {"game": game, "player": spec, "seconds": round(time.perf_counter() - t0, 1),
                    "shots": int(per["shots"].sum()), "fouls_per_rack": float(per["fouls"].mean()),
                    **{k: m[k] for k in ("pot_rate", "foul_rate", "one_visit_clear_rate", "cleared_rate")}}
-            if spec != PLAYERS[0]:
+            row["ms_per_shot"] = round(1000 * row["seconds"] / max(1, row["shots"]), 1)
+            if spec != PLAYERS[0] and not args.no_match:
                 fr = play_frames(load_player(PLAYERS[0]), player, game, args.frames, seed=args.seed)
                 row["match_v_planner1"] = frame_summary(fr, args.seed)
             out["rows"].append(row)
@@ -51,7 +54,8 @@ def main() -> None:
                 s = row["match_v_planner1"]
                 extra = f"  planner:1 v it {s['won_a']}-{s['won_b']}"
             print(f"{game:10s} {spec:16s} pots {pr('pot_rate')}  fouls/rack {row['fouls_per_rack']:.2f}  "
-                  f"break&run {pr('one_visit_clear_rate')}  won {pr('cleared_rate')}{extra}  ({row['seconds']} s)",
+                  f"break&run {pr('one_visit_clear_rate')}  won {pr('cleared_rate')}{extra}  ({row['seconds']} s, "
+                  f"{row['ms_per_shot']} ms a shot)",
                   flush=True)
     if args.json:
         with open(args.json, "w") as f:

@@ -115,7 +115,7 @@ class RuleGamePlanner:
 
     def __init__(self, rank: float = 1.0, max_speed: float = 6.0, powers: int = 5, finalists: int = 8,
                  noise_samples: int = 8, max_cut_deg: float = 80.0, pots: int = 10,
-                 params: BallParams = BallParams()):
+                 params: BallParams = BallParams(), strong: bool = True):
         self.rank = float(rank)
         self.max_speed = float(max_speed)
         self.noise = ExecutionNoise(self.rank, self.max_speed)
@@ -124,7 +124,10 @@ class RuleGamePlanner:
         self.pots = int(pots)
         self.noise_samples = int(noise_samples)
         self.min_cos_cut = math.cos(math.radians(max_cut_deg))
+        self.max_cut_deg = float(max_cut_deg)
         self.params = params
+        self.strong = bool(strong)
+        self._search = None
 
     # ------------------------------------------------------------------ candidates
 
@@ -264,7 +267,27 @@ class RuleGamePlanner:
     # ------------------------------------------------------------------ decision
 
     def plan(self, frame: RulesFrame, rng) -> np.ndarray:
-        """The intended shot: a row (cue x, cue y, V0, phi, called pocket or -1)."""
+        """The intended shot: a row (cue x, cue y, V0, phi, called pocket or -1,
+        theta, a, b). The break as in the module docstring; any other shot by
+        :class:`.rule_shots.RuleShotSearch` (pots, combinations, kicks, spin),
+        the soft safeties among its candidates."""
+        if not frame.is_break and self.strong:
+            targets = targets_of(frame.game, frame.balls, frame.context)
+            row, _ = self._search_for(frame).decide(frame, targets, np.asarray(self._safeties(frame, targets)), rng)
+            if row is not None:
+                return row
+        return np.concatenate([self._plan_simple(frame, rng), np.zeros(3)])
+
+    def _search_for(self, frame: RulesFrame):
+        if self._search is None or self._search.cfg.table != frame.table.name:
+            from .rule_shots import RuleShotSearch
+
+            self._search = RuleShotSearch(self.rank, self.max_speed, frame.table.name, finalists=self.finalists,
+                                          noise_samples=self.noise_samples, max_cut_deg=self.max_cut_deg)
+        return self._search
+
+    def _plan_simple(self, frame: RulesFrame, rng) -> np.ndarray:
+        """The one-shot-ahead centre-ball plan (the break, and ``strong=False``)."""
         if frame.is_break:
             rows = np.asarray(self._break_rows(frame))
             targets = {b for b in frame.balls if b != CUE}
@@ -286,10 +309,17 @@ class RuleGamePlanner:
         return rows[best[int(np.argmax(means))]]
 
     def shot(self, frame: RulesFrame, rng) -> dict:
-        """``frame.play``'s keyword arguments: the plan played with the execution noise."""
+        """``frame.play``'s keyword arguments: the plan played with the execution
+        noise (on theta, a and b too when the planner plays spin)."""
         row = self.plan(frame, rng)
-        power, angle, *_ = self.noise.perturb(rng, np.array([row[2] / self.max_speed]), np.radians([row[3]]))
+        p, ang = np.array([row[2] / self.max_speed]), np.radians([row[3]])
+        if self.strong:
+            power, angle, th, ta, tb = self.noise.perturb(rng, p, ang, [row[5]], [row[6]], [row[7]])
+        else:
+            (power, angle, *_), th, ta, tb = self.noise.perturb(rng, p, ang), [0.0], [0.0], [0.0]
         kw = {"V0": float(power[0] * self.max_speed), "phi": float(np.degrees(angle[0]) % 360.0)}
+        if self.strong:
+            kw.update(theta=float(th[0]), a=float(ta[0]), b=float(tb[0]))
         if frame.ball_in_hand is not None:
             kw["cue"] = (float(row[0]), float(row[1]))
         if frame.on_the_eight():
