@@ -17,6 +17,8 @@ from cuelearn.game.rules_frame import targets_of
 from cuelearn.env.rules_env import decode
 from cuelearn.experiments.rule_games import play_frames, play_racks, rack_metrics
 from cuelearn.game.rules_frame import RulesFrame
+from cuelearn.env.rules_env import own_side, pottable
+from cuelearn.experiments.common import game_rng, layout_seed
 
 
 class _Planner:
@@ -120,3 +122,58 @@ def test_the_planner_beats_random_in_nine_ball_frames():
     win all 4 with probability 1/16)."""
     per = play_frames(_Planner(), _Random(), "nine-ball", 4, seed=93)
     assert list(per["winner"]) == [0, 0, 0, 0]
+
+
+# ---------------------------------------------------------------------- the search on the Planner's machinery
+
+
+def test_a_snookered_lowest_ball_is_escaped_by_a_kick_without_a_foul():
+    """The 3 stands between the cue ball and the 1 (every straight line from
+    the cue ball to the 1 passes within 2R of it); the old one-shot-ahead
+    planner (``strong=False``: straight shots only) fouls on it every time
+    (wrong ball first, measured 4 of 4). The search's one-rail kicks off a
+    side rail hit the 1 first: 4 tries under rank-1 noise, none a foul."""
+    balls = {"cue": (0.50, 0.60), "3": (0.50, 0.75), "2": (0.8, 0.3), "1": (0.30, 1.55), "9": (0.7, 1.2)}
+    rng = np.random.default_rng(3)
+    planner = RuleGamePlanner(1.0)
+    for _ in range(4):
+        f = _position("nine-ball", balls)
+        shot = f.play(**planner.shot(f, rng))
+        assert shot.first_hit == "1" and not shot.ruling.fouls
+
+
+def _non_break_shots(planner, game, racks, seed, max_shots=60):
+    """(shots, legal pots, fouls) of ``planner`` alone at the table on held-out
+    racks, the breaks left out (``play_racks``' seeds, counting and practice
+    rack; the break is the break search's business, not the shot search's)."""
+    shots = pots = fouls = 0
+    frame = RulesFrame(game)
+    for g in range(racks):
+        frame.reset(layout_seed("eval-layouts", seed, g))
+        rng = game_rng("eval-noise", seed, g)
+        while not frame.over and len(frame.shots) < max_shots:
+            was_break, targets = frame.is_break, pottable(frame)
+            shot = frame.play(**planner.shot(frame, rng))
+            if not was_break:
+                shots += 1
+                pots += bool(not shot.ruling.fouls and any(b in targets for b in shot.potted))
+                fouls += bool(shot.ruling.fouls)
+            own_side(frame)
+    return shots, pots, fouls
+
+
+def test_nine_ball_racks_pot_clearly_more_than_the_old_planner_could():
+    """10 held-out racks (evaluation seed 97, ~75 shots after the breaks) at
+    rank 1. The old one-shot-ahead planner (``strong=False``) measured on 16
+    racks of seed 2027: 79.8% [72.9, 87.2] of its 119 shots after the break
+    potted, 7 fouls (5.9% a shot); the search on the same racks 91.6%
+    [86.5, 96.5], 4 fouls. The bound 0.88 lies above the old planner's
+    interval: at its 79.8% a run of ~75 shots reaches 88% with probability
+    under 1% (binomial sd 4.6 points, 1.8 of them), while the search's own
+    figure is 0.8 sd above it. Fouls: at most 3 (the old planner's rate would
+    show about 4.4; this bound alone is not one it could not reach, the
+    sample is too small for that, docs/benchmarks.md has the 32-rack figures)."""
+    shots, pots, fouls = _non_break_shots(RuleGamePlanner(1.0), "nine-ball", 10, 97)
+    assert shots >= 40
+    assert pots / shots >= 0.88, (pots, shots)
+    assert fouls <= 3, (fouls, shots)

@@ -130,7 +130,7 @@ class RuleShotSearch:
                     (0.0, 0.25, -0.25), (0.0, -0.25, 0.25))
 
     def __init__(self, rank: float = 1.0, max_speed: float = 6.0, table: str = "pool-7ft", *, candidates: int = 12,
-                 powers: int = 7, spin_shots: int = 6, finalists: int = 10, noise_samples: int = 8,
+                 powers: int = 7, spin_shots: int = 10, finalists: int = 14, noise_samples: int = 8,
                  noise_rounds: int = 3, max_cut_deg: float = 80.0, places: int = 12, kicks: bool = True,
                  combos: bool = True, spin: bool = True):
         self.cfg = PlannerConfig(rank=rank, max_speed=max_speed, table=table, spin=spin, tip_noise=spin,
