@@ -29,6 +29,14 @@ One decision, for the table of a :class:`cuelearn.game.RulesFrame`:
    speeds) are scored the same way, so the one that leaves the opponent
    least is played.
 
+Every shot but the break is now chosen by :class:`.rule_shots.RuleShotSearch`
+(``strong=True``, the default): the paper planner's pocket windows, throw
+correction, speeds and spin, nine-ball combinations onto the nine, one-rail
+kicks at a snookered target and successive halving over noise samples, the
+position valued for the NEXT legal ball; the soft safeties of 4. join its
+candidates. Steps 2-4 (centre ball, one shot ahead) remain for the break and
+for ``strong=False``, the old planner the tests and benchmarks compare with.
+
 Shot value of one simulated outcome (in frames: the chance the shooter wins
 is what it approximates): a win 1, a loss 0; a legal pot ``0.5 + 0.5 *
 ease(shooter's next shot)``; otherwise ``0.5 * (1 - ease(opponent's best
@@ -312,15 +320,16 @@ class RuleGamePlanner:
 
     def shot(self, frame: RulesFrame, rng) -> dict:
         """``frame.play``'s keyword arguments: the plan played with the execution
-        noise (on theta, a and b too when the planner plays spin)."""
+        noise (on theta, a and b too when the planned stroke uses spin)."""
         row = self.plan(frame, rng)
         p, ang = np.array([row[2] / self.max_speed]), np.radians([row[3]])
-        if self.strong:
+        spin = self.strong and bool(np.any(row[5:8] != 0))  # centre ball: no tip noise (rule_shots.has_spin)
+        if spin:
             power, angle, th, ta, tb = self.noise.perturb(rng, p, ang, [row[5]], [row[6]], [row[7]])
         else:
             (power, angle, *_), th, ta, tb = self.noise.perturb(rng, p, ang), [0.0], [0.0], [0.0]
         kw = {"V0": float(power[0] * self.max_speed), "phi": float(np.degrees(angle[0]) % 360.0)}
-        if self.strong:
+        if spin:
             kw.update(theta=float(th[0]), a=float(ta[0]), b=float(tb[0]))
         if frame.ball_in_hand is not None:
             kw["cue"] = (float(row[0]), float(row[1]))

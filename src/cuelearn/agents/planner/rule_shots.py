@@ -18,7 +18,7 @@ rather than copies of them:
 * **Spin for position**: the best centre-ball shots also with follow, draw,
   side and stun-with-elevation at three speeds, the cue angle refined again
   for each (squirt, throw), played with the full tournament noise (theta,
-  a, b too).
+  a, b too; a centre-ball stroke with noise on power and angle only: ``has_spin``).
 * **Kicks**: when no target can be hit straight (or no pot is likely), the
   Planner's one-rail kicks at the targets (``Planner.kicks``).
 * **Values** from the rules: a win 1, a loss or a foul ~0, a legal pot
@@ -47,7 +47,7 @@ from .config import PlannerConfig
 from .search import Planner, TableArrays
 from .shots import KIND_DIRECT, KIND_SAFETY, N_BALLS, Rows, clear_path
 
-__all__ = ["RuleShotSearch", "POT_BASE", "POT_GAIN", "MISS_GAIN", "FOUL_VALUE", "KIND_COMBO"]
+__all__ = ["RuleShotSearch", "has_spin", "POT_BASE", "POT_GAIN", "MISS_GAIN", "FOUL_VALUE", "KIND_COMBO"]
 
 # values of a simulated outcome, approximating the shooter's chance of the frame
 WIN_VALUE = 1.0
@@ -119,6 +119,15 @@ def target_values(whites, reds, on, targets, row_table, base_reds, base_win, gri
                         best = tab[j, k, geo.C_PROB]
         out[s] = best
     return out
+
+
+def has_spin(rows) -> np.ndarray:
+    """(n,) the rows that use the tip (theta, a or b not 0). A centre-ball stroke
+    is played with noise on power and angle only, as the env's centre-ball
+    action and the paper planner without ``spin`` are; a stroke with spin with
+    the full tournament noise (theta, a and b too): at a high rank spin then
+    costs what its tip noise costs."""
+    return (np.asarray(rows.theta) != 0) | (np.asarray(rows.a) != 0) | (np.asarray(rows.b) != 0)
 
 
 class RuleShotSearch:
@@ -475,6 +484,7 @@ class RuleShotSearch:
             sub = rows.take(alive)
             z = P.antithetic_normals(np.zeros(len(sub), dtype=np.int64), N, k, rng)
             tab, strikes, rep = P.noisy_strikes(sub, z)
+            strikes[~has_spin(sub)[rep], 2:] = 0.0  # a centre-ball stroke: no tip noise (``has_spin``)
             v = self.values(frame, targets, base, win, tab, called[alive][rep], self.simulate(base, tab, strikes))
             total[alive] += v.reshape(len(sub), N).sum(axis=1)
             count[alive] += N
