@@ -166,11 +166,11 @@ def test_nine_ball_racks_pot_clearly_more_than_the_old_planner_could():
     """10 held-out racks (evaluation seed 97, ~75 shots after the breaks) at
     rank 1. The old one-shot-ahead planner (``strong=False``) measured on 16
     racks of seed 2027: 79.8% [72.9, 87.2] of its 119 shots after the break
-    potted, 7 fouls (5.9% a shot); the search on the same racks 91.6%
-    [86.5, 96.5], 4 fouls. The bound 0.88 lies above the old planner's
+    potted, 7 fouls (5.9% a shot); the search on the same racks 92.9%
+    [88.4, 97.2] of 113, 2 fouls. The bound 0.88 lies above the old planner's
     interval: at its 79.8% a run of ~75 shots reaches 88% with probability
     under 1% (binomial sd 4.6 points, 1.8 of them), while the search's own
-    figure is 0.8 sd above it. Fouls: at most 3 (the old planner's rate would
+    figure is over 1 sd above it. Fouls: at most 3 (the old planner's rate would
     show about 4.4; this bound alone is not one it could not reach, the
     sample is too small for that, docs/benchmarks.md has the 32-rack figures)."""
     shots, pots, fouls = _non_break_shots(RuleGamePlanner(1.0), "nine-ball", 10, 97)

@@ -291,7 +291,8 @@ class RuleGamePlanner:
             from .rule_shots import RuleShotSearch
 
             # the search's own finalists (14) and spin shots (10): measured on 16 nine-ball racks (seed 2027),
-            # 8 finalists and 6 spin shots potted 85.7% of the shots after the break, 14 and 10 91.6%
+            # 8 finalists and 6 spin shots potted 85.7% of the shots after the break, 14 and 10 91.6% (both with
+            # tip noise on every stroke; docs/benchmarks.md has the figures of the committed search)
             self._search = RuleShotSearch(self.rank, self.max_speed, frame.table.name,
                                           noise_samples=self.noise_samples, max_cut_deg=self.max_cut_deg)
         return self._search
