@@ -37,6 +37,14 @@ One decision, for the table of a :class:`cuelearn.game.RulesFrame`:
    speeds) are scored the same way, so the one that leaves the opponent
    least is played.
 
+Every shot but the break is now chosen by :class:`.rule_shots.RuleShotSearch`
+(``strong=True``, the default): the paper planner's pocket windows, throw
+correction, speeds and spin, nine-ball combinations onto the nine, one-rail
+kicks at a snookered target and successive halving over noise samples, the
+position valued for the NEXT legal ball; the soft safeties of 4. join its
+candidates. Steps 2-4 (centre ball, one shot ahead) remain for the break and
+for ``strong=False``, the old planner the tests and benchmarks compare with.
+
 Shot value of one simulated outcome (in frames: the chance the shooter wins
 is what it approximates): a win 1, a loss 0; a legal pot ``0.5 + 0.5 *
 ease(shooter's next shot)``; otherwise ``0.5 * (1 - ease(opponent's best
@@ -127,6 +135,12 @@ def ease(table, balls: dict, cue_xy, targets, R: float) -> float:
     return float(val.max()) if val.size else 0.0
 
 
+def _stroke(row: np.ndarray) -> np.ndarray:
+    """A simple-plan row (cue x, cue y, V0, phi, called, ...) as a stroke row:
+    its first five columns, then theta, a, b = 0 (centre ball)."""
+    return np.concatenate([np.asarray(row[:5], dtype=np.float64), np.zeros(3)])
+
+
 class RuleGamePlanner:
     """The planner of the module docstring for one noise rank (tournament units).
 
@@ -138,13 +152,15 @@ class RuleGamePlanner:
     def __init__(self, rank: float = 1.0, max_speed: float = 6.0, powers: int = 5, finalists: int = 8,
                  noise_samples: int = 8, max_cut_deg: float = 80.0, pots: int = 10,
                  params: BallParams = BallParams(), human: HumanError | None = None, position: bool = True,
-                 safeties: bool = True, sim_break: bool = False):
+                 safeties: bool = True, sim_break: bool = False, strong: bool = True):
         """``human``: a person's error (``HumanError``) in place of the rank's
         tournament noise; ``position``: a pot is valued by the next shot's ease
         (False: every legal pot alike, the easiest chosen); ``safeties``: a
         shot that pots nothing is valued by what it leaves the opponent
         (False: every legal hit alike); ``sim_break``: the break chosen by
-        simulation (:meth:`break_row`)."""
+        simulation (:meth:`break_row`); ``strong``: every shot but the break by
+        :class:`.rule_shots.RuleShotSearch` under the rank's noise (with
+        ``human`` error, or False, the one-shot-ahead centre-ball plan)."""
         self.rank = float(rank)
         self.max_speed = float(max_speed)
         self.noise = ExecutionNoise(self.rank, self.max_speed)
@@ -155,8 +171,11 @@ class RuleGamePlanner:
         self.pots = int(pots)
         self.noise_samples = int(noise_samples)
         self.min_cos_cut = math.cos(math.radians(max_cut_deg))
+        self.max_cut_deg = float(max_cut_deg)
         self.params = params
         self.sim_break = bool(sim_break)
+        self.strong = bool(strong)
+        self._search = None
 
     # ------------------------------------------------------------------ candidates
 
@@ -371,14 +390,39 @@ class RuleGamePlanner:
     # ------------------------------------------------------------------ decision
 
     def plan(self, frame: RulesFrame, rng) -> np.ndarray:
-        """The intended shot: a row (cue x, cue y, V0, phi, called pocket or -1, d1, d2, cut: ``_candidates``);
-        with ``sim_break`` the break chosen by simulation."""
+        """The intended stroke: (cue x, cue y, V0, phi deg, called pocket or -1,
+        theta, a, b). The break as in the module docstring (with ``sim_break``
+        chosen by simulation); any other shot, under the rank's noise, by
+        :class:`.rule_shots.RuleShotSearch` (pots, combinations, kicks, spin;
+        the soft safeties among its candidates), else the simple plan."""
+        if not frame.is_break and self.strong and self.human is None:
+            targets = targets_of(frame.game, frame.balls, frame.context)
+            row, _ = self._search_for(frame).decide(frame, targets, np.asarray(self._safeties(frame, targets)), rng)
+            if row is not None:
+                return row
+        return _stroke(self._plan_simple(frame, rng))
+
+    def _search_for(self, frame: RulesFrame):
+        if self._search is None or self._search.cfg.table != frame.table.name:
+            from .rule_shots import RuleShotSearch
+
+            # the search's own finalists (14) and spin shots (10): measured on 16 nine-ball racks (seed 2027),
+            # 8 finalists and 6 spin shots potted 85.7% of the shots after the break, 14 and 10 91.6% (both with
+            # tip noise on every stroke; docs/benchmarks.md has the figures of the committed search)
+            self._search = RuleShotSearch(self.rank, self.max_speed, frame.table.name,
+                                          noise_samples=self.noise_samples, max_cut_deg=self.max_cut_deg)
+        return self._search
+
+    def _plan_simple(self, frame: RulesFrame, rng) -> np.ndarray:
+        """The one-shot-ahead centre-ball plan (the break, ``strong=False`` and
+        human error): a row (cue x, cue y, V0, phi, called pocket or -1, d1, d2,
+        cut: ``_candidates``)."""
         if frame.is_break and self.sim_break:
             return self.break_row(frame)
         return self.decide(frame, rng)[0]
 
     def decide(self, frame: RulesFrame, rng) -> tuple[np.ndarray, float, float]:
-        """(the intended shot's row, its mean value, its pot chance): the mean
+        """(the simple plan's row, its mean value, its pot chance): the mean
         value and the share of legal pots (wins included) of its replays under
         the execution noise (nominal, without noise, at rank 0)."""
         if frame.is_break:
@@ -493,17 +537,30 @@ class RuleGamePlanner:
 
     def shot(self, frame: RulesFrame, rng) -> dict:
         """``frame.play``'s keyword arguments: the plan played with the execution
-        noise; on the shot after a legal nine-ball break, a push out when the
-        plan's pot chance is below ``PUSH_OUT_POT_CHANCE`` (module docstring)."""
-        push = False
+        noise (on theta, a and b too when the planned stroke uses spin; a
+        person's error from the shot's distances and cut); on the shot after a
+        legal nine-ball break, a push out when the simple plan's pot chance is
+        below ``PUSH_OUT_POT_CHANCE`` (module docstring)."""
+        push, basis = False, None  # basis: a simple-plan row (its d1, d2 and cut set a person's error)
         if frame.may_push_out():
-            row, _, chance = self.decide(frame, rng)
+            _, _, chance = self.decide(frame, rng)
             if chance < PUSH_OUT_POT_CHANCE:
-                row, push = self.push_out(frame, rng), True
+                basis, push = self.push_out(frame, rng), True
+        if basis is None and self.human is not None:
+            basis = self._plan_simple(frame, rng)
+        row = self.plan(frame, rng) if basis is None else _stroke(basis)
+        spin = basis is None and self.strong and bool(np.any(row[5:8] != 0))  # centre ball: no tip noise
+        if basis is not None:
+            (power, angle), th, ta, tb = self._perturb(rng, basis[None], frame), [0.0], [0.0], [0.0]
+        elif spin:
+            p, ang = np.array([row[2] / self.max_speed]), np.radians([row[3]])
+            power, angle, th, ta, tb = self.noise.perturb(rng, p, ang, [row[5]], [row[6]], [row[7]])
         else:
-            row = self.plan(frame, rng)
-        power, angle = self._perturb(rng, row[None], frame)
+            p, ang = np.array([row[2] / self.max_speed]), np.radians([row[3]])
+            (power, angle, *_), th, ta, tb = self.noise.perturb(rng, p, ang), [0.0], [0.0], [0.0]
         kw = {"V0": float(power[0] * self.max_speed), "phi": float(np.degrees(angle[0]) % 360.0)}
+        if spin:
+            kw.update(theta=float(th[0]), a=float(ta[0]), b=float(tb[0]))
         if frame.ball_in_hand is not None:
             kw["cue"] = (float(row[0]), float(row[1]))
         if push:
