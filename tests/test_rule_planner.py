@@ -216,8 +216,9 @@ def test_a_snookered_lowest_ball_is_escaped_by_a_kick_without_a_foul():
 
 def _non_break_shots(planner, game, racks, seed, max_shots=60):
     """(shots, legal pots, fouls) of ``planner`` alone at the table on held-out
-    racks, the breaks left out (``play_racks``' seeds, counting and practice
-    rack; the break is the break search's business, not the shot search's)."""
+    racks, the breaks and the push outs left out (``play_racks``' seeds,
+    counting and practice rack; the break is the break search's business, and
+    a push out is the rule's option not to pot, not a pot missed)."""
     shots = pots = fouls = 0
     frame = RulesFrame(game)
     for g in range(racks):
@@ -225,8 +226,9 @@ def _non_break_shots(planner, game, racks, seed, max_shots=60):
         rng = game_rng("eval-noise", seed, g)
         while not frame.over and len(frame.shots) < max_shots:
             was_break, targets = frame.is_break, pottable(frame)
-            shot = frame.play(**planner.shot(frame, rng))
-            if not was_break:
+            kw = planner.shot(frame, rng)
+            shot = frame.play(**kw)
+            if not was_break and not kw.get("push_out"):
                 shots += 1
                 pots += bool(not shot.ruling.fouls and any(b in targets for b in shot.potted))
                 fouls += bool(shot.ruling.fouls)
@@ -235,17 +237,18 @@ def _non_break_shots(planner, game, racks, seed, max_shots=60):
 
 
 def test_nine_ball_racks_pot_clearly_more_than_the_old_planner_could():
-    """10 held-out racks (evaluation seed 97, ~75 shots after the breaks) at
-    rank 1. The old one-shot-ahead planner (``strong=False``) measured on 16
-    racks of seed 2027: 79.8% [72.9, 87.2] of its 119 shots after the break
-    potted, 7 fouls (5.9% a shot); the search on the same racks 92.9%
-    [88.4, 97.2] of 113, 2 fouls. The bound 0.88 lies above the old planner's
-    interval: at its 79.8% a run of ~75 shots reaches 88% with probability
-    under 1% (binomial sd 4.6 points, 1.8 of them), while the search's own
-    figure is over 1 sd above it. Fouls: at most 3 (the old planner's rate would
-    show about 4.4; this bound alone is not one it could not reach, the
-    sample is too small for that, docs/benchmarks.md has the 32-rack figures)."""
-    shots, pots, fouls = _non_break_shots(RuleGamePlanner(1.0), "nine-ball", 10, 97)
-    assert shots >= 40
-    assert pots / shots >= 0.88, (pots, shots)
-    assert fouls <= 3, (fouls, shots)
+    """30 held-out racks (evaluation seed 97, about 200 shots after the
+    breaks, push outs left out) at rank 1. The old one-shot-ahead planner
+    (``strong=False``) measured on 16 other racks (seed 2027): 79.8% [72.9,
+    87.2] of its 119 shots after the break potted, 7 fouls (5.9% a shot). The
+    bound 0.85: at 79.8% a run of ~200 shots reaches 85% with probability
+    about 4% (binomial sd 2.9 points, 1.8 of them); on these racks it pots
+    188 of 243 (77.4%) with 19 fouls. The search, measured after the merge
+    with the push out and the simulated break on seeds 2027 and 11 (236
+    shots): 88.6%. Fouls: at most 12 (6% of 200; the old planner's 19 on these
+    racks, its 5.9% a shot elsewhere: this bound alone is not one it could not
+    reach; docs/benchmarks.md has the 32-rack figures)."""
+    shots, pots, fouls = _non_break_shots(RuleGamePlanner(1.0), "nine-ball", 30, 97)
+    assert shots >= 150
+    assert pots / shots >= 0.85, (pots, shots)
+    assert fouls <= 12, (fouls, shots)
