@@ -20,7 +20,7 @@ training learning rate, every target learned, every update kept), for
 comparison.
 
 Also reported: the gate's checks and how many were kept, the time of a check
-and of a learned shot (the server's game thread does both).
+(on the gate's own thread) and of a learned shot (on the server's game thread).
 """
 
 from __future__ import annotations
@@ -70,16 +70,16 @@ def run(person_spec: str, marks: list[int], games: int, eval_seed: int, seed: in
     tmp = Path(tempfile.mkdtemp(prefix="bench-online-"))
     data = tmp / "data"
     check_s: list[float] = []
-    real_check = ol.OnlineLearning.check
+    real_outcomes = ol.HeldOutGate.outcomes
 
-    def timed(self):
+    def timed(self, model=None):  # a check's time on the gate's own thread (the game thread does not wait)
         t = time.perf_counter()
         try:
-            return real_check(self)
+            return real_outcomes(self, model)
         finally:
             check_s.append(time.perf_counter() - t)
 
-    ol.OnlineLearning.check = timed
+    ol.HeldOutGate.outcomes = timed
     t0 = time.perf_counter()
     hub = Hub(data, source)
     start_s = time.perf_counter() - t0

@@ -182,6 +182,8 @@ class PlayerBrain(Brain):
             return None
         from cuelearn import __version__
 
+        if final:  # the last checkpoint holds a running held-out check's outcome
+            self.online.poll(wait=True)
         elapsed = self.elapsed + time.perf_counter() - self.started
         tensors, player_state = self.player.state_dict()
         kept, gate = self.online.state_dict()

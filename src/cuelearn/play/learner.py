@@ -181,4 +181,8 @@ class LearnerStore:
         self.run.save(self.online, tensors, {"player": player_state, "play": play, "gate": online}, meta)
 
     def close(self) -> None:
+        """Finish a running held-out check (its outcome saved), then close the run's logs."""
+        if self.online.running():
+            self.online.poll(wait=True)
+            self.save()
         self.run.close()

@@ -23,11 +23,23 @@ about the full learning rate. ``OnlineLearning`` wraps a learning
   network (the candidate) plays one shot on each of ``gate_layouts`` fixed
   held-out layouts (``HeldOutGate``: random layouts with 1 to 15 reds, drawn
   from a stream no training or evaluation draws from), as it plays in a
-  game. It is kept when it pots on at least as many of them as the weights
-  last kept did, less ``tolerance`` of the layouts, and, against the weights
-  it started from, no worse beyond the paired 95% interval; otherwise it is
-  rolled back to the weights kept (network, optimiser, replay buffer and its
-  generator; the shot counters and the confidence go on). Each check's
+  game. It is kept when, against the weights last kept, it is not worse
+  beyond a one-sided paired 95% bound (plus ``tolerance`` of the layouts),
+  and, against the weights it started from, no worse beyond the paired 95%
+  interval; otherwise it is rolled back to the weights kept (network,
+  optimiser, replay buffer and its generator; the shot counters and the
+  confidence go on). The first rule used to be "pots on no fewer layouts
+  than the weights kept": on 256 noisy layouts that refused 44 of 50 checks
+  (docs/play.md, "The learner's form"), so little learning was ever kept;
+  the one-sided bound keeps a batch that loses a layout or two by chance and
+  lets small gains accumulate, while the start's interval bounds the drift.
+  The check runs on its own thread (``background``) with its own copy of
+  the network (``HeldOutGate`` has its own learner, loaded with the
+  candidate's weights), so a game never waits for one: the player goes on
+  playing and learning meanwhile, and the outcome is applied on the
+  learning thread at its next ``observe`` (``poll``): kept, the candidate
+  becomes the weights kept; refused, the network rolls back to the weights
+  kept, forgetting what it learned since them. Each check's
   figures (pot rates with Wilson intervals, the paired difference to the
   start with its interval) are kept in ``history``; ``info`` gives the last.
 
@@ -39,7 +51,9 @@ kept weights and the gate's state into the run's checkpoint.
 
 from __future__ import annotations
 
+import copy
 import math
+import threading
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -54,6 +68,7 @@ __all__ = ["OnlineConfig", "HeldOutGate", "OnlineLearning", "wilson_interval", "
 GATE_STREAM = int.from_bytes(b"online-gate", "big")
 REHEARSAL_STREAM = int.from_bytes(b"online-rehearsal", "big")
 Z95 = 1.959964  # the normal quantile of a two-sided 95% interval
+Z95_ONE_SIDED = 1.644854  # the normal quantile of a one-sided 95% bound
 ACCEPTED = "accepted."  # the prefix of the kept weights' tensors in a checkpoint
 
 
@@ -63,11 +78,12 @@ class OnlineConfig:
 
     batch_shots: int = 10       # shots learned between two gate checks
     gate_layouts: int = 256     # held-out layouts of a check (one shot each)
-    tolerance: float = 0.0      # fraction of the gate's layouts a candidate may lose against the weights kept
+    tolerance: float = 0.0      # fraction of the gate's layouts a candidate may lose beyond the one-sided bound
     step_scale: float = 0.25    # the learning rate's multiplier online
     rehearsal: int = 2000       # the starting network's own choices put in its replay buffer (layouts)
     min_choice_probability: float = 1e-3  # the taught scorer learns no target it gives a smaller probability
     seed: int = 0               # the gate's and the rehearsal's layouts
+    background: bool = True     # the check on its own thread (False: on the learning thread, at once)
 
     def __post_init__(self) -> None:
         if self.batch_shots < 1 or self.gate_layouts < 8 or self.rehearsal < 0:
@@ -95,6 +111,12 @@ def paired_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     m = float(d.mean())
     se = float(d.std(ddof=1)) / math.sqrt(d.size) if d.size > 1 else 0.0
     return m, m - Z95 * se, m + Z95 * se
+
+
+def _paired_se(a: np.ndarray, b: np.ndarray) -> float:
+    """The standard error of the mean of a - b over paired layouts."""
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    return float(d.std(ddof=1)) / math.sqrt(d.size) if d.size > 1 else 0.0
 
 
 def _layouts(word: int, seed: int, n: int, table: str):
@@ -129,7 +151,8 @@ class HeldOutGate:
     def __init__(self, player, layouts: int = 256, seed: int = 0) -> None:
         self.player = player
         self.seed = int(seed)
-        self.twin = type(player)(player.config, player.learner, learning=False, rank=player.rank,
+        self.learner = copy.deepcopy(player.learner)  # its own network: a check runs beside the learning
+        self.twin = type(player)(player.config, self.learner, learning=False, rank=player.rank,
                                  greedy=player.greedy, confidence=player.exploration.confidence)
         self.env = _tables(_layouts(GATE_STREAM, seed, layouts, player.table), player)
         self.state = self.env.get_state()
@@ -139,7 +162,11 @@ class HeldOutGate:
         if isinstance(getattr(self.twin, "features", None), CandidateFeatures):
             self.twin.features = _SameTables(self.twin.features)
 
-    def outcomes(self) -> np.ndarray:
+    def outcomes(self, model: dict[str, np.ndarray] | None = None) -> np.ndarray:
+        """``model``: the network's tensors to check (None: the player's as they are now)."""
+        if model is None:
+            model = {k: v for k, v in self.player.learner.tensors().items() if k.startswith("model.")}
+        self.learner.load_tensors(_copy(model), source="the gate's candidate")
         env, twin = self.env, self.twin
         twin._start_confidence = self.player.exploration.confidence  # as a weights file of it would start
         twin.reset()
@@ -190,12 +217,13 @@ class OnlineLearning:
         if hasattr(player.reinforcement, "min_choice_probability"):
             player.reinforcement.min_choice_probability = self.config.min_choice_probability
         self.gate = HeldOutGate(player, self.config.gate_layouts, self.config.seed)
+        self._running = None  # the check in progress: (thread, candidate, its shots, its rows, result)
         if state is None:
             self.rehearsed = self._rehearse()
             self.start = self.kept = self.gate.outcomes()
             self.pending = 0
             self.checks = self.kept_count = 0
-            self.history: list[dict] = [self._figures(self.start, kept=True)]
+            self.history: list[dict] = [self._figures(self.start, int(player.shots), kept=True)]
             self._snapshot()
         else:
             self.rehearsed = int(state["rehearsed"])
@@ -226,48 +254,106 @@ class OnlineLearning:
         return r.rehearse(obs, balls_from_arrays(pos, motion, table))
 
     def observe(self, t: Transition) -> list[Update]:
-        """Learn the transition's rows (``NetworkPlayer.observe``); a check when a batch is full."""
+        """Learn the transition's rows (``NetworkPlayer.observe``); apply a finished check's
+        outcome first (``poll``), and start a check when a batch is full and none is running."""
+        self.poll()
         out = self.player.observe(t)
         self.pending += len(out)
-        if self.pending >= self.config.batch_shots:
+        if self.pending >= self.config.batch_shots and self._running is None:
             self.check()
         return out
 
-    def check(self) -> dict:
-        """The gate (module docstring): keep the candidate or roll back. Returns the check's figures."""
-        cand = self.gate.outcomes()
+    def check(self) -> dict | None:
+        """Put the network as it is now (the candidate) to the gate (module docstring): on its
+        own thread when ``background`` (returns None; ``poll`` applies the outcome), else at once
+        (returns the check's figures)."""
+        if self._running is not None:
+            raise RuntimeError("a held-out check is already running")
+        candidate = self._take()
+        model = {k: v for k, v in candidate[0].items() if k.startswith("model.")}
+        shots, rows = int(self.player.shots), self.pending
+        self.pending = 0  # from here: the rows learned since the candidate
+        result: dict = {}
+        if not self.config.background:
+            result["outcomes"] = self.gate.outcomes(model)
+            self._running = (None, candidate, shots, rows, result)
+            return self.poll()
+
+        def work() -> None:
+            try:
+                result["outcomes"] = self.gate.outcomes(model)
+            except BaseException as exc:  # noqa: BLE001 - handed to the learning thread by poll
+                result["error"] = exc
+
+        thread = threading.Thread(target=work, name="online-gate", daemon=True)
+        self._running = (thread, candidate, shots, rows, result)
+        thread.start()
+        return None
+
+    def running(self) -> bool:
+        """Whether a held-out check is in progress."""
+        return self._running is not None
+
+    def poll(self, wait: bool = False) -> dict | None:
+        """Apply a finished check (``wait``: wait for the running one first): keep the candidate or
+        roll back to the weights kept. Returns its figures, None when no check finished. Called on
+        the learning thread (``observe``), so the swap never meets a learning step half-way."""
+        if self._running is None:
+            return None
+        thread, candidate, shots, rows, result = self._running
+        if thread is not None:
+            if wait:
+                thread.join()
+            if thread.is_alive():
+                return None
+        self._running = None
+        if "error" in result:
+            raise result["error"]
+        cand = result["outcomes"]
         self.checks += 1
-        n = cand.size
-        lost = int(self.kept.sum()) - int(cand.sum())
+        m, _, _ = paired_interval(cand, self.kept)
+        se = _paired_se(cand, self.kept)
         _, _, hi = paired_interval(cand, self.start)
-        keep = lost <= self.config.tolerance * n and hi >= 0.0
+        keep = m + Z95_ONE_SIDED * se + self.config.tolerance >= 0.0 and hi >= 0.0
         if keep:
             self.kept = cand
             self.kept_count += 1
-            self._snapshot()
+            self._accepted = candidate
         else:
             self._roll_back()
-        self.pending = 0
-        fig = self._figures(cand, kept=keep)
+            self.pending = 0
+        fig = self._figures(cand, shots, kept=keep)
         self.history.append(fig)
         return fig
 
-    def _figures(self, outcomes: np.ndarray, kept: bool) -> dict:
+    def wait(self) -> dict | None:
+        """Finish the running check, and any a full batch then calls for (tests, a bench's marks)."""
+        fig = self.poll(wait=True)
+        while self.pending >= self.config.batch_shots:
+            self.check()
+            fig = self.poll(wait=True)
+        return fig
+
+    def _figures(self, outcomes: np.ndarray, shots: int, kept: bool) -> dict:
         n = int(outcomes.size)
         k = int(outcomes.sum())
         m, lo, hi = paired_interval(outcomes, self.start)
-        return {"shots": int(self.player.shots), "kept": bool(kept), "layouts": n, "pot_rate": k / n,
+        return {"shots": shots, "kept": bool(kept), "layouts": n, "pot_rate": k / n,
                 "ci95": wilson_interval(k, n), "start_pot_rate": float(self.start.mean()),
                 "start_ci95": wilson_interval(int(self.start.sum()), n), "vs_start": m, "vs_start_ci95": [lo, hi]}
 
-    def _snapshot(self) -> None:
-        """The kept state: network and optimiser, replay buffer, its count and generator."""
+    def _take(self) -> tuple[dict, dict]:
+        """The learner's state now: network and optimiser, replay buffer, its count and generator."""
         p = self.player
         r = p.reinforcement
         tensors = _copy(p.learner.tensors())
         tensors.update(_copy(r.replay_arrays()))
-        self._accepted = (tensors, {"updates": int(p.learner.updates), "replay_count": int(r.replay_count),
-                                    "replay_rng": r.rng.bit_generator.state})
+        return tensors, {"updates": int(p.learner.updates), "replay_count": int(r.replay_count),
+                         "replay_rng": r.rng.bit_generator.state}
+
+    def _snapshot(self) -> None:
+        """Keep the learner's state now (``_take``)."""
+        self._accepted = self._take()
 
     def _roll_back(self) -> None:
         p = self.player
@@ -303,13 +389,16 @@ class OnlineLearning:
         tensors, s = self._accepted
         out = {ACCEPTED + k: v for k, v in tensors.items() if not k.startswith("replay.")}
         state = {"config": asdict(self.config), "rehearsed": self.rehearsed, "start": self.start.tolist(),
-                 "kept": self.kept.tolist(), "pending": self.pending, "checks": self.checks,
+                 "kept": self.kept.tolist(), "pending": self.pending + self._running_rows(), "checks": self.checks,
                  "kept_count": self.kept_count, "history": self.history[-50:], "accepted": s}
         return out, state
+
+    def _running_rows(self) -> int:
+        return 0 if self._running is None else int(self._running[3])
 
     def info(self) -> dict:
         """The learner's measured form: the last check's figures and the counts of checks."""
         last = dict(self.history[-1])
         return {"checks": self.checks, "kept": self.kept_count, "rolled_back": self.checks - self.kept_count,
-                "pending": self.pending, "batch_shots": self.config.batch_shots, "last": last,
+                "pending": self.pending + self._running_rows(), "checking": self.running(), "batch_shots": self.config.batch_shots, "last": last,
                 "kept_pot_rate": float(self.kept.mean()), "start_pot_rate": float(self.start.mean())}
