@@ -237,6 +237,7 @@ def test_a_running_check_does_not_hold_up_the_next_move(tmp_path, monkeypatch):
             return real(self, model)
 
         monkeypatch.setattr(HeldOutGate, "outcomes", held_back)
+        shots = p.shots
         store.learn(obs, action, reward, balls, by="human")  # a full batch: the check starts
         assert started.wait(20) and store.online.running()
         move = p.act(obs[None], [balls], np.random.default_rng(0))  # the next shot's decision
@@ -246,7 +247,7 @@ def test_a_running_check_does_not_hold_up_the_next_move(tmp_path, monkeypatch):
         release.set()
         store.online.wait()
         assert store.online.checks >= 1 and not store.online.running()
-        assert store.online.history[1]["shots"] == 1  # the candidate checked: the network after the first shot
+        assert store.online.history[1]["shots"] == shots + 1  # the candidate: the network after the first shot
     finally:
         release.set()
         store.close()
