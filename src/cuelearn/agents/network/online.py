@@ -25,14 +25,17 @@ about the full learning rate. ``OnlineLearning`` wraps a learning
   from a stream no training or evaluation draws from), as it plays in a
   game. It is kept when, against the weights last kept, it is not worse
   beyond a one-sided paired 95% bound (plus ``tolerance`` of the layouts),
-  and, against the weights it started from, no worse beyond the paired 95%
-  interval; otherwise it is rolled back to the weights kept (network,
+  and it pots on at least as many of them as the weights it started from;
+  otherwise it is rolled back to the weights kept (network,
   optimiser, replay buffer and its generator; the shot counters and the
   confidence go on). The first rule used to be "pots on no fewer layouts
   than the weights kept": on 256 noisy layouts that refused 44 of 50 checks
   (docs/play.md, "The learner's form"), so little learning was ever kept;
   the one-sided bound keeps a batch that loses a layout or two by chance and
-  lets small gains accumulate, while the start's interval bounds the drift.
+  lets small gains accumulate, while the start's count bounds the drift
+  (bounded by the start's paired interval instead, the kept weights drifted
+  to 93.0% of the gate's layouts against 94.9% and measured 87.0% against
+  89.9% at the start on 512 games: worse).
   The check runs on its own thread (``background``) with its own copy of
   the network (``HeldOutGate`` has its own learner, loaded with the
   candidate's weights), so a game never waits for one: the player goes on
@@ -313,8 +316,7 @@ class OnlineLearning:
         self.checks += 1
         m, _, _ = paired_interval(cand, self.kept)
         se = _paired_se(cand, self.kept)
-        _, _, hi = paired_interval(cand, self.start)
-        keep = m + Z95_ONE_SIDED * se + self.config.tolerance >= 0.0 and hi >= 0.0
+        keep = m + Z95_ONE_SIDED * se + self.config.tolerance >= 0.0 and int(cand.sum()) >= int(self.start.sum())
         if keep:
             self.kept = cand
             self.kept_count += 1
