@@ -173,14 +173,14 @@ class RuleTaughtPlayer(NetworkPlayer, kind="rule-candidates"):
         """The best-scored candidate's shot (module docstring), played with the rank's noise."""
         self.last_rule = None
         if frame.is_break:
-            x, y, v0, phi = self.planner._break_rows(frame)[1][:4]
+            x, y, v0, phi = self.planner.break_rows(frame)[1][:4]
             V0, phi = self._noisy(rng, v0, phi)
             return {"V0": V0, "phi": phi, "cue": (float(x), float(y))}
         X, mask, cands = self.features(frame)
         called = None
         if not mask.any():
             targets = targets_of(frame.game, frame.balls, frame.context)
-            rows = self.planner._safeties(frame, targets)
+            rows = self.planner.safety_rows(frame, targets)
             x, y, v0, phi = (rows[len(rows) // 2] if rows else (*frame.balls[CUE], 1.0, 90.0))[:4]
             cue = (float(x), float(y))
         else:

@@ -228,7 +228,9 @@ class RuleGamePlanner:
         pots.sort(key=lambda p: -p[0])
         return pots
 
-    def _safeties(self, frame: RulesFrame, targets: set[str]):
+    def safety_rows(self, frame: RulesFrame, targets: set[str]):
+        """Soft safeties: rows (cue x, cue y, V0, phi, -1, d1, 0, 0), a hit on
+        each of the three nearest targets at five contacts and ``_SAFETY_SPEEDS``."""
         R, balls = self.params.R, frame.balls
         cue = np.asarray(balls[CUE], dtype=np.float64)
         rows = []
@@ -243,7 +245,9 @@ class RuleGamePlanner:
                     rows.append((cue[0], cue[1], v, phi + off, -1, float(np.linalg.norm(aim)), 0.0, 0.0))
         return rows
 
-    def _break_rows(self, frame: RulesFrame):
+    def break_rows(self, frame: RulesFrame):
+        """The one-shot-ahead break's rows: three places on the head string, full
+        speed at the apex ball and two small offsets (the module docstring)."""
         table, balls, R = frame.table, frame.balls, self.params.R
         apex = min((b for b in balls if b != CUE), key=lambda b: balls[b][1])
         hs = head_string_y(table) - R
@@ -267,7 +271,7 @@ class RuleGamePlanner:
             for share in _SIM_BREAK_SPEEDS:
                 for off in _SIM_BREAK_OFFSETS_DEG:
                     rows.append((x, hs, share * self.max_speed, phi + off, -1, float(np.linalg.norm(aim)), 0.0, 0.0))
-        return np.asarray(rows + self._break_rows(frame))  # the old break's rows compete too
+        return np.asarray(rows + self.break_rows(frame))  # the old break's rows compete too
 
     def break_row(self, frame: RulesFrame) -> np.ndarray:
         """The break chosen by simulation (module docstring) for this frame's game and
@@ -397,7 +401,7 @@ class RuleGamePlanner:
         the soft safeties among its candidates), else the simple plan."""
         if not frame.is_break and self.strong and self.human is None:
             targets = targets_of(frame.game, frame.balls, frame.context)
-            row, _ = self._search_for(frame).decide(frame, targets, np.asarray(self._safeties(frame, targets)), rng)
+            row, _ = self._search_for(frame).decide(frame, targets, np.asarray(self.safety_rows(frame, targets)), rng)
             if row is not None:
                 return row
         return _stroke(self._plan_simple(frame, rng))
@@ -426,11 +430,11 @@ class RuleGamePlanner:
         value and the share of legal pots (wins included) of its replays under
         the execution noise (nominal, without noise, at rank 0)."""
         if frame.is_break:
-            rows = np.asarray(self._break_rows(frame))
+            rows = np.asarray(self.break_rows(frame))
             targets = {b for b in frame.balls if b != CUE}
         else:
             targets = targets_of(frame.game, frame.balls, frame.context)
-            rows = np.asarray(self._candidates(frame, targets) + self._safeties(frame, targets))
+            rows = np.asarray(self._candidates(frame, targets) + self.safety_rows(frame, targets))
         made = np.zeros(len(rows), dtype=bool)
         nominal = self._values(frame, rows, self._simulate(frame, rows), targets, made)
         k = min(self.finalists, len(rows))
