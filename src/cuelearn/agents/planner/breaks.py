@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...game.layout import rack_layout
+from ..noise import antithetic_normals
 from .shots import N_BALLS, Rows
 
 __all__ = ["BreakChoice", "BREAK_CACHE", "rack_tables", "paper_break", "BREAK_SCHEDULE"]
@@ -123,7 +124,7 @@ def _choose_break(planner) -> BreakChoice:
             mean = np.where(count > 0, total / np.maximum(count, 1), -np.inf)
             alive = np.sort(alive[np.argsort(-mean[alive], kind="stable")[:keep]])
         sub = rows.take(alive)
-        z = np.zeros((len(sub), N, k)) if cfg.rank == 0 else planner.antithetic_normals(sub.tab, N, k, rng)
+        z = np.zeros((len(sub), N, k)) if cfg.rank == 0 else antithetic_normals(rng, sub.tab, N, k)
         tab, strikes, rep = planner.noisy_strikes(sub, z)
         v, pot, white = planner.sample_frame_values(base, win, tab, strikes)
         np.add.at(total, alive[rep], v)
