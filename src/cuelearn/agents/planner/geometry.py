@@ -477,6 +477,38 @@ def window_lookup(grid, step, pockets, k, x, y):
     return lo + thc, hi + thc, grid[k, jx, jy, 2]
 
 
+@njit(cache=True)
+def row_windows(win, reds, on, base_reds, base_win, grid, step, pockets):
+    """Fill ``win`` (n, K, 3) with the pocket windows of one position (reds
+    (n, 2), on (n,)) of a table whose own balls were ``base_reds`` with
+    windows ``base_win``: a ball off the table none (nan, nan, 0), one that
+    has not moved its table's, a moved one the lookup ``grid``'s. Returns how
+    many balls are on."""
+    n, K = win.shape[0], win.shape[1]
+    count = 0
+    for j in range(n):
+        if not on[j]:
+            for k in range(K):
+                win[j, k, 0] = np.nan
+                win[j, k, 1] = np.nan
+                win[j, k, 2] = 0.0
+            continue
+        count += 1
+        dx = reds[j, 0] - base_reds[j, 0]
+        dy = reds[j, 1] - base_reds[j, 1]
+        if dx * dx + dy * dy < 1e-14:
+            for k in range(K):
+                for c in range(3):
+                    win[j, k, c] = base_win[j, k, c]
+        else:
+            for k in range(K):
+                lo, hi, e = window_lookup(grid, step, pockets, k, reds[j, 0], reds[j, 1])
+                win[j, k, 0] = lo
+                win[j, k, 1] = hi
+                win[j, k, 2] = e
+    return count
+
+
 @njit(cache=True, parallel=True)
 def position_values(whites, reds, on, row_table, base_reds, base_win, grid, step, pockets, R, width, length,
                     sigma_phi, sigma_model, min_cos_cut, clearance):
@@ -491,28 +523,7 @@ def position_values(whites, reds, on, row_table, base_reds, base_win, grid, step
     for s in prange(S):
         t = row_table[s]
         win = np.empty((n, K, 3))
-        any_on = False
-        for j in range(n):
-            if not on[s, j]:
-                for k in range(K):
-                    win[j, k, 0] = np.nan
-                    win[j, k, 1] = np.nan
-                    win[j, k, 2] = 0.0
-                continue
-            any_on = True
-            dx = reds[s, j, 0] - base_reds[t, j, 0]
-            dy = reds[s, j, 1] - base_reds[t, j, 1]
-            if dx * dx + dy * dy < 1e-14:
-                for k in range(K):
-                    for c in range(3):
-                        win[j, k, c] = base_win[t, j, k, c]
-            else:
-                for k in range(K):
-                    lo, hi, e = window_lookup(grid, step, pockets, k, reds[s, j, 0], reds[s, j, 1])
-                    win[j, k, 0] = lo
-                    win[j, k, 1] = hi
-                    win[j, k, 2] = e
-        if not any_on:
+        if row_windows(win, reds[s], on[s], base_reds[t], base_win[t], grid, step, pockets) == 0:
             out[s] = 1.0
             continue
         tab = np.empty((n, K, N_COLS))

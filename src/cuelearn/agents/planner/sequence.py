@@ -104,25 +104,7 @@ def state_shot_tables(whites, reds, on, row_table, base_reds, base_win, grid, st
     for s in prange(S):
         t = row_table[s]
         win = np.empty((n, K, 3))
-        for j in range(n):
-            if not on[s, j]:
-                for k in range(K):
-                    win[j, k, 0] = np.nan
-                    win[j, k, 1] = np.nan
-                    win[j, k, 2] = 0.0
-                continue
-            dx = reds[s, j, 0] - base_reds[t, j, 0]
-            dy = reds[s, j, 1] - base_reds[t, j, 1]
-            if dx * dx + dy * dy < 1e-14:
-                for k in range(K):
-                    for c in range(3):
-                        win[j, k, c] = base_win[t, j, k, c]
-            else:
-                for k in range(K):
-                    lo, hi, e = geo.window_lookup(grid, step, pockets, k, reds[s, j, 0], reds[s, j, 1])
-                    win[j, k, 0] = lo
-                    win[j, k, 1] = hi
-                    win[j, k, 2] = e
+        geo.row_windows(win, reds[s], on[s], base_reds[t], base_win[t], grid, step, pockets)
         geo.shot_table(whites[s], reds[s], on[s], win, R, width, length, sigma_phi, sigma_model, min_cos_cut,
                        clearance, out[s], True)
 
